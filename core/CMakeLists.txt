@@ -1,0 +1,21 @@
+# jointlimits_core: the math library. Knows nothing of protobuf, gRPC or logging.
+add_library(jointlimits_core
+  src/compile.cc
+  src/compiled_limit_set.cc
+  src/kernel.cc
+  src/nearest.cc
+  src/validate.cc
+  src/paper_table.cc
+)
+target_include_directories(jointlimits_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(jointlimits_core
+  PUBLIC absl::status absl::statusor absl::strings absl::str_format
+  PRIVATE glm::glm hwy::hwy hwy::hwy_contrib)
+# Highway compiles the kernel for every attainable x86-64 target (EMU128 scalar,
+# SSSE3, SSE4, AVX2, AVX-512) and picks one at run time; the baseline stays x86-64.
+target_compile_definitions(jointlimits_core PRIVATE HWY_COMPILE_ALL_ATTAINABLE)
+set_target_properties(jointlimits_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The independent double-precision reference (tests and benchmarks only).
+add_subdirectory(reference)

@@ -1,0 +1,75 @@
+// A validated, compiled, immutable limit set: compile once, evaluate often.
+#ifndef JOINTLIMITS_CORE_COMPILED_LIMIT_SET_H_
+#define JOINTLIMITS_CORE_COMPILED_LIMIT_SET_H_
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "jointlimits/core/evaluate.h"
+#include "jointlimits/core/limit_spec.h"
+
+namespace jointlimits {
+
+namespace internal {
+struct CompiledData;  // core/src/compiled_data.h
+}  // namespace internal
+
+/// Immutable and thread-safe once built; Evaluate never allocates, locks,
+/// logs, calls trigonometric functions or fails.
+class CompiledLimitSet {
+ public:
+  /// Validates every field of `spec` and precomputes the evaluation tables.
+  /// Errors are INVALID_ARGUMENT naming the joint, the field and the problem,
+  /// e.g. `joint "l_shoulder": vertex 3: azimuth gap to vertex 4 is 190 deg,
+  /// must be < 180` (vertices are numbered from 0).
+  static absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> Compile(
+      const LimitSetSpec& spec);
+
+  ~CompiledLimitSet();
+  CompiledLimitSet(const CompiledLimitSet&) = delete;
+  CompiledLimitSet& operator=(const CompiledLimitSet&) = delete;
+
+  const std::string& name() const { return name_; }
+  size_t joint_count() const { return joint_names_.size(); }
+  const std::vector<std::string>& joint_names() const { return joint_names_; }
+  /// The spec it was compiled from (already validated).
+  const LimitSetSpec& spec() const { return spec_; }
+
+  /// Evaluates `in.frame_count` frames of joint_count() quaternions. Returns
+  /// the number of frames with any joint outside (swing or twist).
+  uint32_t Evaluate(const EvalInput& in, const EvalOutput& out) const noexcept;
+
+  const internal::CompiledData& data() const { return *data_; }
+
+ private:
+  CompiledLimitSet();
+  std::string name_;
+  std::vector<std::string> joint_names_;
+  LimitSetSpec spec_;
+  std::unique_ptr<internal::CompiledData> data_;
+};
+
+/// Which instruction set Evaluate uses. The default picks the best the CPU
+/// supports at run time (AVX-512, AVX2, SSE4, ...); kScalar forces the
+/// portable one-lane-at-a-time path (also chosen when the environment variable
+/// JOINTLIMITS_FORCE_SCALAR is set to a non-empty value other than "0").
+enum class SimdMode { kBest, kScalar };
+void SetSimdMode(SimdMode mode);
+
+/// Name of the instruction set Evaluate currently uses, e.g. "AVX3", "EMU128".
+const char* ActiveSimdTarget();
+
+/// Every instruction set compiled into this binary and supported by this CPU,
+/// as Highway target bits, best first; for tests that run each path.
+std::vector<int64_t> AvailableSimdTargets();
+/// Restricts Evaluate to one target from AvailableSimdTargets() (0: undo).
+void ForceSimdTarget(int64_t target);
+const char* SimdTargetName(int64_t target);
+
+}  // namespace jointlimits
+
+#endif  // JOINTLIMITS_CORE_COMPILED_LIMIT_SET_H_

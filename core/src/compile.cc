@@ -1,0 +1,240 @@
+// Building the flat evaluation tables from a validated limit set.
+#include "compile.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "pseudo_angle.h"
+
+namespace jointlimits::internal {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+struct V3 {
+  double x, y, z;
+};
+V3 Cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+V3 Normalized(const V3& v) {
+  const double n = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+  return {v.x / n, v.y / n, v.z / n};
+}
+
+struct Q {
+  double x, y, z, w;
+};
+Q Mul(const Q& a, const Q& b) {
+  return {a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+          a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+          a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
+}
+Q Unit(const WireQuat& q) {
+  const double n = std::sqrt(double(q.x) * q.x + double(q.y) * q.y +
+                             double(q.z) * q.z + double(q.w) * q.w);
+  return {q.x / n, q.y / n, q.z / n, q.w / n};
+}
+Q Conj(const Q& q) { return {-q.x, -q.y, -q.z, q.w}; }
+
+/// Sector bins of one polygon: bins[b] is the edge whose azimuth sector holds
+/// the start of bin b (less a margin), and `walk` the most edges a direction
+/// in one bin can lie beyond it.
+struct PolygonBins {
+  std::vector<int32_t> bins;  // edge index within the polygon
+  int32_t walk = 0;
+};
+
+PolygonBins BuildBins(const std::vector<double>& vertex_pa) {
+  const int n = static_cast<int>(vertex_pa.size());
+  // Margin in pseudo-angle units, well above float rounding of P (~5e-7).
+  constexpr double kMargin = 1e-5;
+  // The edge whose sector [P_e, P_e+1) holds pseudo-angle p (cyclic).
+  auto sector_of = [&](double p) {
+    p = std::fmod(p + 4.0, 4.0);
+    for (int e = 0; e < n; ++e) {
+      const double a = vertex_pa[e], b = vertex_pa[(e + 1) % n];
+      const bool in = a <= b ? (p >= a && p < b) : (p >= a || p < b);
+      if (in) return e;
+    }
+    return 0;
+  };
+  PolygonBins best;
+  for (int bins = 64; bins <= 65536; bins *= 2) {
+    PolygonBins pb;
+    pb.bins.resize(bins);
+    const double width = 4.0 / bins;
+    for (int b = 0; b < bins; ++b) {
+      const double lo = b * width - kMargin, hi = (b + 1) * width + kMargin;
+      pb.bins[b] = sector_of(lo);
+      int count = 0;
+      for (int i = 0; i < n; ++i) {
+        // Vertices strictly after lo up to hi, cyclically.
+        double d = std::fmod(vertex_pa[i] - lo + 8.0, 4.0);
+        if (d > 0.0 && d <= hi - lo) ++count;
+      }
+      pb.walk = std::max(pb.walk, count);
+    }
+    best = std::move(pb);
+    if (best.walk <= 1) break;
+  }
+  best.walk = std::max(best.walk, 1);
+  return best;
+}
+
+template <typename T>
+void PadTo(AlignedVector<T>& v, size_t n, T fill) {
+  v.resize(n, fill);
+}
+
+}  // namespace
+
+std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
+  auto cd = std::make_unique<CompiledData>();
+  const size_t J = spec.joints.size();
+  cd->joint_count = J;
+  const size_t padded = (J + 15) / 16 * 16;
+  JointTable& t = cd->joints;
+
+  // First pass: polygon bins, to know the longest walk of the set.
+  std::vector<PolygonBins> poly_bins(J);
+  std::vector<std::vector<V3>> poly_vertices(J);
+  int32_t max_walk = 1;
+  for (size_t j = 0; j < J; ++j) {
+    const auto* p = std::get_if<SwingPolygon>(&spec.joints[j].swing);
+    if (p == nullptr) continue;
+    std::vector<double> pa;
+    for (const KeyOrientation& k : p->vertices) {
+      const double th = k.polar_deg * kDegToRad, az = k.azimuth_deg * kDegToRad;
+      V3 v{std::sin(th) * std::cos(az), std::sin(th) * std::sin(az),
+           std::cos(th)};
+      poly_vertices[j].push_back(v);
+      pa.push_back(PseudoAngle(v.x, v.y));
+    }
+    poly_bins[j] = BuildBins(pa);
+    max_walk = std::max(max_walk, poly_bins[j].walk);
+  }
+  cd->max_walk = max_walk;
+
+  // A dummy polygon at offset 0 keeps every gathered index in range for the
+  // lanes of joints without a polygon.
+  auto add_edge = [&](const V3& n, double ex, double ey) {
+    cd->edges.nx.push_back(float(n.x));
+    cd->edges.ny.push_back(float(n.y));
+    cd->edges.nz.push_back(float(n.z));
+    cd->edges.ex.push_back(float(ex));
+    cd->edges.ey.push_back(float(ey));
+  };
+  for (int k = 0; k <= max_walk; ++k) add_edge({0, 0, 1}, 1.0, 0.0);
+  cd->bins.push_back(0);
+
+  cd->polygons.resize(J);
+  cd->ellipse_a.assign(J, 0.0f);
+  cd->ellipse_b.assign(J, 0.0f);
+  for (size_t j = 0; j < J; ++j) {
+    const JointLimitSpec& js = spec.joints[j];
+    const Q P = Unit(js.parent_frame), C = Unit(js.child_frame);
+    const Q R = Mul(P, Conj(C));
+    auto is_identity = [](const Q& q) {
+      return q.x == 0 && q.y == 0 && q.z == 0 && q.w == 1;
+    };
+    if (!is_identity(P) || !is_identity(C)) cd->any_frames = true;
+    t.px.push_back(P.x), t.py.push_back(P.y), t.pz.push_back(P.z),
+        t.pw.push_back(P.w);
+    t.cx.push_back(C.x), t.cy.push_back(C.y), t.cz.push_back(C.z),
+        t.cw.push_back(C.w);
+    t.rx.push_back(R.x), t.ry.push_back(R.y), t.rz.push_back(R.z),
+        t.rw.push_back(R.w);
+
+    int32_t kind = kSwingNone;
+    float inv_a2 = 0, inv_b2 = 0;
+    int32_t bin_offset = 0, bin_last = 0;
+    float bin_scale = 0;
+    if (std::holds_alternative<SwingPolygon>(js.swing)) {
+      kind = kSwingPolygon;
+      cd->any_polygon = true;
+      const std::vector<V3>& v = poly_vertices[j];
+      const int n = static_cast<int>(v.size());
+      const int32_t base = static_cast<int32_t>(cd->edges.nx.size());
+      PolygonGeometry& geo = cd->polygons[j];
+      for (int e = 0; e < n + max_walk; ++e) {
+        const V3& a = v[e % n];
+        const V3& b = v[(e + 1) % n];
+        const V3 nrm = Normalized(Cross(a, b));
+        add_edge(nrm, b.x, b.y);
+        if (e < n) {
+          geo.vx.push_back(float(a.x)), geo.vy.push_back(float(a.y)),
+              geo.vz.push_back(float(a.z));
+          geo.nx.push_back(float(nrm.x)), geo.ny.push_back(float(nrm.y)),
+              geo.nz.push_back(float(nrm.z));
+        }
+      }
+      const PolygonBins& pb = poly_bins[j];
+      bin_offset = static_cast<int32_t>(cd->bins.size());
+      bin_last = static_cast<int32_t>(pb.bins.size()) - 1;
+      bin_scale = static_cast<float>(pb.bins.size() / 4.0);
+      for (int32_t e : pb.bins) cd->bins.push_back(base + e);
+    } else if (const auto* el = std::get_if<SwingEllipse>(&js.swing)) {
+      kind = kSwingEllipse;
+      cd->any_ellipse = true;
+      const double a = el->half_angle_x_deg * kDegToRad;
+      const double b = el->half_angle_y_deg * kDegToRad;
+      inv_a2 = float(1.0 / (a * a));
+      inv_b2 = float(1.0 / (b * b));
+      cd->ellipse_a[j] = float(a);
+      cd->ellipse_b[j] = float(b);
+    }
+    t.swing_kind.push_back(kind);
+    t.inv_a2.push_back(inv_a2), t.inv_b2.push_back(inv_b2);
+    t.bin_offset.push_back(bin_offset), t.bin_last.push_back(bin_last);
+    t.bin_scale.push_back(bin_scale);
+
+    if (js.twist.has_value()) {
+      const double lo = js.twist->min_deg * kDegToRad;
+      const double hi = js.twist->max_deg * kDegToRad;
+      t.has_twist.push_back(1.0f);
+      // For the full range sin(+-90) is exactly +-1: nothing is outside.
+      t.sin_hmin.push_back(js.twist->min_deg <= -180.0 ? -2.0f
+                                                       : float(std::sin(lo / 2)));
+      t.sin_hmax.push_back(js.twist->max_deg >= 180.0 ? 2.0f
+                                                      : float(std::sin(hi / 2)));
+      t.min_z.push_back(float(std::sin(lo / 2))), t.min_w.push_back(float(std::cos(lo / 2)));
+      t.max_z.push_back(float(std::sin(hi / 2))), t.max_w.push_back(float(std::cos(hi / 2)));
+      t.min_c.push_back(float(std::cos(lo))), t.min_s.push_back(float(std::sin(lo)));
+      t.max_c.push_back(float(std::cos(hi))), t.max_s.push_back(float(std::sin(hi)));
+      // The middle of the excluded arc (max, min + 360); a plain clamp of it
+      // goes to max when it lies above max.
+      double mid = (js.twist->max_deg + js.twist->min_deg + 360.0) / 2.0;
+      if (mid > 180.0) mid -= 360.0;
+      t.tie_to_max.push_back(mid > js.twist->max_deg ? 1.0f : 0.0f);
+    } else {
+      t.has_twist.push_back(0.0f);
+      t.sin_hmin.push_back(-2.0f), t.sin_hmax.push_back(2.0f);
+      t.min_z.push_back(0), t.min_w.push_back(1), t.max_z.push_back(0),
+          t.max_w.push_back(1);
+      t.min_c.push_back(1), t.min_s.push_back(0), t.max_c.push_back(1),
+          t.max_s.push_back(0);
+      t.tie_to_max.push_back(0);
+    }
+  }
+
+  // Pad every per-joint array so gathers and aligned loads stay in bounds.
+  for (auto* v : {&t.px, &t.py, &t.pz, &t.cx, &t.cy, &t.cz, &t.rx, &t.ry,
+                  &t.rz, &t.inv_a2, &t.inv_b2, &t.bin_scale, &t.has_twist,
+                  &t.min_z, &t.max_z, &t.min_s, &t.max_s, &t.tie_to_max}) {
+    PadTo(*v, padded, 0.0f);
+  }
+  for (auto* v : {&t.pw, &t.cw, &t.rw, &t.min_w, &t.max_w, &t.min_c, &t.max_c}) {
+    PadTo(*v, padded, 1.0f);
+  }
+  PadTo(t.sin_hmin, padded, -2.0f);
+  PadTo(t.sin_hmax, padded, 2.0f);
+  for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last}) {
+    PadTo(*v, padded, int32_t{0});
+  }
+  return cd;
+}
+
+}  // namespace jointlimits::internal

@@ -1,0 +1,81 @@
+// The precomputed, flat tables a compiled limit set is evaluated from.
+//
+/// Everything is structure-of-arrays over joints (index j) so that a SIMD lane
+/// can gather the parameters of its own joint, and float32 so that the kernel
+/// never converts. All angles that the kernel compares are stored as the
+/// sines and cosines it needs, so evaluation needs no trigonometry:
+///   - twist: t in [min, max]  <=>  sin(min/2) <= t_z <= sin(max/2), where
+///     (t_z, t_w) = (sin(t/2), cos(t/2)) is the twist quaternion with t_w >= 0
+///     (sin is increasing on [-90, 90] degrees);
+///   - polygon: a' is inside  <=>  a' . n_e >= 0, n_e = v_e x v_(e+1) the
+///     great-circle normal of the edge e whose azimuth sector holds a';
+///   - ellipse: inside  <=>  psi^2 (cos^2(alpha)/a^2 + sin^2(alpha)/b^2) <= 1.
+#ifndef JOINTLIMITS_CORE_SRC_COMPILED_DATA_H_
+#define JOINTLIMITS_CORE_SRC_COMPILED_DATA_H_
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+
+namespace jointlimits::internal {
+
+enum SwingKind : int32_t { kSwingNone = 0, kSwingPolygon = 1, kSwingEllipse = 2 };
+
+/// Plain vectors: gathers and broadcasts need no alignment.
+template <typename T>
+using AlignedVector = std::vector<T>;
+
+/// Per-joint parameters, one entry per joint (padded to a multiple of 16).
+struct JointTable {
+  // Frames P and C, and the rest pose P C^-1, (x, y, z, w).
+  AlignedVector<float> px, py, pz, pw, cx, cy, cz, cw, rx, ry, rz, rw;
+  AlignedVector<int32_t> swing_kind;
+  // Ellipse: 1/a^2 and 1/b^2, a and b in radians.
+  AlignedVector<float> inv_a2, inv_b2;
+  // Polygon: offset of the joint's bin table in `bins`, and bins / 4 (the
+  // pseudo-angle spans [0, 4)), and the last bin index.
+  AlignedVector<int32_t> bin_offset, bin_last;
+  AlignedVector<float> bin_scale;
+  // Twist: 1 when limited; sin(min/2), sin(max/2); the clamped twist
+  // quaternions (z, w) at each end; (cos, sin) of each end's full angle; 1
+  // when an exact tie between both ends goes to max.
+  AlignedVector<float> has_twist, sin_hmin, sin_hmax;
+  AlignedVector<float> min_z, min_w, max_z, max_w;
+  AlignedVector<float> min_c, min_s, max_c, max_s;
+  AlignedVector<float> tie_to_max;
+};
+
+/// Polygon edges of every joint, concatenated; edge e goes from vertex e to
+/// vertex e + 1 (with wrap-around copies appended per polygon, so e + k never
+/// needs a modulo within one bin's walk).
+struct EdgeTable {
+  AlignedVector<float> nx, ny, nz;  ///< unit great-circle normal v_e x v_e+1
+  /// Horizontal direction of vertex e + 1 (the end of edge e): a' lies in
+  /// edge e + 1's sector iff vh_e+1 x h >= 0.
+  AlignedVector<float> ex, ey;
+};
+
+/// One polygon, in double precision, for the NEAREST projection.
+struct PolygonGeometry {
+  std::vector<float> vx, vy, vz;  ///< unit vertices
+  std::vector<float> nx, ny, nz;  ///< unit edge normals
+};
+
+struct CompiledData {
+  size_t joint_count = 0;
+  bool any_frames = false;       ///< some joint has P or C not identity
+  bool any_polygon = false;
+  bool any_ellipse = false;
+  int32_t max_walk = 1;  ///< most sector steps one bin needs (>= 1)
+  JointTable joints;
+  EdgeTable edges;
+  AlignedVector<int32_t> bins;  ///< absolute index of a bin's first edge
+  std::vector<PolygonGeometry> polygons;  ///< per joint (empty if none)
+  /// Ellipse half angles in radians per joint (0 if none).
+  std::vector<float> ellipse_a, ellipse_b;
+};
+
+}  // namespace jointlimits::internal
+
+#endif  // JOINTLIMITS_CORE_SRC_COMPILED_DATA_H_

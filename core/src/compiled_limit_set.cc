@@ -1,0 +1,100 @@
+#include "jointlimits/core/compiled_limit_set.h"
+
+#include <cstdlib>
+#include <cstring>
+
+#include "compile.h"
+#include "compiled_data.h"
+#include "hwy/targets.h"
+#include "kernel.h"
+#include "validate.h"
+
+namespace jointlimits {
+
+CompiledLimitSet::CompiledLimitSet() = default;
+CompiledLimitSet::~CompiledLimitSet() = default;
+
+absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> CompiledLimitSet::Compile(
+    const LimitSetSpec& spec) {
+  if (absl::Status s = internal::ValidateSet(spec); !s.ok()) return s;
+  std::shared_ptr<CompiledLimitSet> set(new CompiledLimitSet());
+  set->name_ = spec.name;
+  for (const JointLimitSpec& j : spec.joints) set->joint_names_.push_back(j.joint);
+  set->spec_ = spec;
+  set->data_ = internal::BuildTables(spec);
+  return std::shared_ptr<const CompiledLimitSet>(std::move(set));
+}
+
+uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
+                                    const EvalOutput& out) const noexcept {
+  const size_t J = joint_count();
+  const size_t count = in.frame_count * J;
+  if (count == 0 || in.rotations == nullptr || out.status == nullptr) return 0;
+  internal::EvaluateDispatch(*data_, in.rotations, count, in.projection,
+                             out.status, out.swing_excess_deg,
+                             out.twist_excess_deg, out.clamped);
+  uint32_t violating = 0;
+  for (size_t f = 0; f < in.frame_count; ++f) {
+    uint8_t any = 0;
+    const uint8_t* st = out.status + f * J;
+    for (size_t j = 0; j < J; ++j) any |= st[j];
+    violating += (any & kStatusOutside) != 0;
+  }
+  return violating;
+}
+
+namespace {
+
+int64_t& ForcedTarget() {
+  static int64_t forced = 0;
+  return forced;
+}
+
+void ApplyTargets() {
+  const int64_t forced = ForcedTarget();
+  hwy::SetSupportedTargetsForTest(forced);
+}
+
+struct EnvInit {
+  EnvInit() {
+    const char* v = std::getenv("JOINTLIMITS_FORCE_SCALAR");
+    if (v != nullptr && v[0] != '\0' && std::strcmp(v, "0") != 0) {
+      SetSimdMode(SimdMode::kScalar);
+    }
+  }
+};
+const EnvInit env_init;
+
+}  // namespace
+
+void SetSimdMode(SimdMode mode) {
+  // The portable one-lane target: HWY_SCALAR or HWY_EMU128, whichever is built.
+  ForcedTarget() = mode == SimdMode::kScalar ? (HWY_SCALAR | HWY_EMU128) : 0;
+  ApplyTargets();
+}
+
+void ForceSimdTarget(int64_t target) {
+  ForcedTarget() = target;
+  ApplyTargets();
+}
+
+std::vector<int64_t> AvailableSimdTargets() {
+  std::vector<int64_t> out;
+  const int64_t saved = ForcedTarget();
+  hwy::SetSupportedTargetsForTest(0);
+  for (int64_t t : hwy::SupportedAndGeneratedTargets()) out.push_back(t);
+  hwy::SetSupportedTargetsForTest(saved);
+  return out;
+}
+
+const char* SimdTargetName(int64_t target) { return hwy::TargetName(target); }
+
+const char* ActiveSimdTarget() {
+  const int64_t forced = ForcedTarget();
+  const int64_t supported =
+      hwy::SupportedTargets() & HWY_TARGETS & (forced != 0 ? forced : ~0LL);
+  // The best target has the lowest bit on x86.
+  return hwy::TargetName(supported & -supported);
+}
+
+}  // namespace jointlimits

@@ -1,0 +1,394 @@
+// The evaluation kernel: one source, compiled by Highway for every x86-64
+// target (EMU128 = the portable scalar path, SSSE3, SSE4, AVX2, AVX-512) and
+// dispatched at run time.
+//
+/// Per quaternion q (x, y, z, w), in lanes, with no trigonometric call and no
+/// allocation (the only polynomial is Highway's atan for excess angles and
+/// its sin/cos for an ellipse's clamp point):
+///  1. hygiene: m = max|q_i|; invalid if non-finite or |q| < 1e-6, renormalized
+///     if ||q| - 1| > 1e-3 (|q| = m |q/m|, so huge components do not overflow);
+///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0 (or w = 0 and z < 0);
+///  3. twist (Jolt's GetSwingTwist): s = |(z, w)|, (t_z, t_w) = (z, w) / s
+///     (identity when s = 0, a 180-degree swing); inside iff
+///     sin(min/2) <= t_z <= sin(max/2);
+///  4. swing direction a' = R(q_c) z = (2h, w^2 + z^2 - x^2 - y^2) with
+///     h = (xz + wy, yz - wx) (the paper's eq. 10); at s = 0, h = (y, -x);
+///  5. polygon: the pseudo-angle of h picks a bin, the bin its edge e (one
+///     cross-product test steps to the next edge when the bin holds a vertex);
+///     inside iff a' . n_e >= 0; the radial clamp point is the meridian plane
+///     (normal z x h) cut with the edge plane: c ~ (n_z h, -(n_xy . h));
+///     ellipse: psi = 2 atan2(|(x, y)|, s), inside iff
+///     psi^2 (cos^2 alpha / a^2 + sin^2 alpha / b^2) <= 1, c at polar angle f;
+///  6. clamp: swing' = the direct rotation z -> c, twist' = the nearer end,
+///     q_c' = swing' twist', output P q_c' C^-1 in the input's hemisphere.
+#include <cstring>
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "kernel.cc"
+#include "hwy/foreach_target.h"  // IWYU pragma: keep
+#include "hwy/highway.h"
+#include "hwy/contrib/math/math-inl.h"
+#include "kernel.h"
+#include "nearest.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace jointlimits::internal {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using D = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<D>;
+using V = hn::Vec<D>;
+using VI = hn::Vec<DI>;
+using M = hn::Mask<D>;
+
+constexpr float kRadToDeg = 57.29577951308232f;
+
+struct Quat4 {
+  V x, y, z, w;
+};
+
+HWY_INLINE Quat4 QMul(const Quat4& a, const Quat4& b) {
+  // Hamilton product (the paper's eq. 1), as fused multiply-adds.
+  Quat4 r;
+  r.x = hn::MulAdd(a.w, b.x, hn::MulAdd(a.x, b.w, hn::MulSub(a.y, b.z, hn::Mul(a.z, b.y))));
+  r.y = hn::MulAdd(a.w, b.y, hn::MulAdd(a.y, b.w, hn::MulSub(a.z, b.x, hn::Mul(a.x, b.z))));
+  r.z = hn::MulAdd(a.w, b.z, hn::MulAdd(a.z, b.w, hn::MulSub(a.x, b.y, hn::Mul(a.y, b.x))));
+  r.w = hn::MulSub(a.w, b.w, hn::MulAdd(a.x, b.x, hn::MulAdd(a.y, b.y, hn::Mul(a.z, b.z))));
+  return r;
+}
+
+HWY_INLINE Quat4 Conj(const Quat4& q) {
+  return {hn::Neg(q.x), hn::Neg(q.y), hn::Neg(q.z), q.w};
+}
+
+/// atan2(y, x) for y >= 0 via Highway's atan on [0, 1].
+HWY_INLINE V Atan2Pos(D d, V y, V x) {
+  const V ax = hn::Abs(x);
+  const V mx = hn::Max(ax, y), mn = hn::Min(ax, y);
+  const V ratio = hn::Div(mn, hn::Max(mx, hn::Set(d, 1e-37f)));
+  V r = hn::Atan(d, ratio);
+  r = hn::IfThenElse(hn::Gt(y, ax), hn::Sub(hn::Set(d, 1.5707963267948966f), r), r);
+  r = hn::IfThenElse(hn::Lt(x, hn::Zero(d)), hn::Sub(hn::Set(d, 3.141592653589793f), r), r);
+  return r;
+}
+
+/// Loads one per-joint parameter: broadcast when every lane has the same
+/// joint, gathered by joint index otherwise.
+template <bool kUniform>
+struct Params {
+  D d;
+  DI di;
+  int32_t j0;
+  VI jidx;
+  HWY_INLINE V F(const AlignedVector<float>& a) const {
+    if constexpr (kUniform) return hn::Set(d, a[j0]);
+    return hn::GatherIndex(d, a.data(), jidx);
+  }
+  HWY_INLINE VI I(const AlignedVector<int32_t>& a) const {
+    if constexpr (kUniform) return hn::Set(di, a[j0]);
+    return hn::GatherIndex(di, a.data(), jidx);
+  }
+};
+
+struct Outputs {
+  uint8_t* status;
+  float* swing_excess;
+  float* twist_excess;
+  float* clamped;
+};
+
+/// Evaluates Lanes(d) consecutive quaternions starting at `in`.
+template <bool kUniform>
+HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p,
+                               const float* HWY_RESTRICT in, Projection proj,
+                               const Outputs& out, size_t offset) {
+  const D d;
+  const DI di;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
+  const JointTable& jt = cd.joints;
+
+  Quat4 q;
+  hn::LoadInterleaved4(d, in, q.x, q.y, q.z, q.w);
+
+  // 1. Hygiene.
+  const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
+                           hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
+  const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
+                      hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
+  const V safe_m = hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
+  const V inv_m = hn::Div(one, safe_m);
+  q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m), hn::Mul(q.w, inv_m)};
+  const V n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+  const V nrm_scaled = hn::Sqrt(n2);
+  const V norm = hn::Mul(nrm_scaled, safe_m);
+  const M invalid = hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
+  const M renorm = hn::AndNot(
+      invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
+  const V inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
+  Quat4 qin;  // the normalized input (identity where invalid)
+  qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
+  qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
+  qin.z = hn::IfThenZeroElse(invalid, hn::Mul(q.z, inv_n));
+  qin.w = hn::IfThenElse(invalid, one, hn::Mul(q.w, inv_n));
+
+  // 2. Into the constraint frame.
+  Quat4 P{}, C{};
+  Quat4 qc = qin;
+  if (cd.any_frames) {
+    P = {p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
+    C = {p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+    qc = QMul(QMul(Conj(P), qin), C);
+  }
+  const M flip = hn::Or(hn::Lt(qc.w, zero),
+                        hn::And(hn::Eq(qc.w, zero), hn::Lt(qc.z, zero)));
+  const V sign = hn::IfThenElseZero(flip, hn::Set(d, -0.0f));
+  qc = {hn::Xor(qc.x, sign), hn::Xor(qc.y, sign), hn::Xor(qc.z, sign), hn::Xor(qc.w, sign)};
+
+  // 3. Twist.
+  const V s2 = hn::MulAdd(qc.z, qc.z, hn::Mul(qc.w, qc.w));
+  const M degenerate = hn::Lt(s2, hn::Set(d, 1e-36f));
+  const V s = hn::Sqrt(s2);
+  const V inv_s = hn::Div(one, hn::IfThenElse(degenerate, one, s));
+  const V tz = hn::IfThenZeroElse(degenerate, hn::Mul(qc.z, inv_s));
+  const V tw = hn::IfThenElse(degenerate, one, hn::Mul(qc.w, inv_s));
+  const M twist_in = hn::And(hn::Ge(tz, p.F(jt.sin_hmin)), hn::Le(tz, p.F(jt.sin_hmax)));
+  const M twist_out = hn::AndNot(invalid, hn::Not(twist_in));
+
+  // 4. Swing direction a' = (2h, az).
+  const V r2 = hn::MulAdd(qc.x, qc.x, hn::Mul(qc.y, qc.y));
+  V hx = hn::MulAdd(qc.x, qc.z, hn::Mul(qc.w, qc.y));
+  V hy = hn::MulSub(qc.y, qc.z, hn::Mul(qc.w, qc.x));
+  hx = hn::IfThenElse(degenerate, qc.y, hx);
+  hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
+  const V az = hn::Sub(s2, r2);
+  const V ax2 = hn::Mul(two, hx), ay2 = hn::Mul(two, hy);
+
+  // 5. Swing limit: inside mask and radial clamp point c.
+  M swing_in = hn::FirstN(d, Lanes(d));  // none: all inside
+  V cx = ax2, cy = ay2, cz = az;
+  const VI kind = p.I(jt.swing_kind);
+  if (cd.any_polygon) {
+    const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
+    const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
+    const V pr = hn::Div(hy, den);
+    const V pa = hn::IfThenElse(
+        hn::Lt(hx, zero), hn::Sub(two, pr),
+        hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
+    VI bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
+    bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
+    VI e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+    for (int32_t k = 0; k < cd.max_walk; ++k) {
+      const V ex = hn::GatherIndex(d, cd.edges.ex.data(), e);
+      const V ey = hn::GatherIndex(d, cd.edges.ey.data(), e);
+      const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
+      e = hn::Add(e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
+    }
+    const V nx = hn::GatherIndex(d, cd.edges.nx.data(), e);
+    const V ny = hn::GatherIndex(d, cd.edges.ny.data(), e);
+    const V nz = hn::GatherIndex(d, cd.edges.nz.data(), e);
+    const V dotn = hn::MulAdd(ax2, nx, hn::MulAdd(ay2, ny, hn::Mul(az, nz)));
+    const M poly_in = hn::Ge(dotn, zero);
+    V px = hn::Mul(nz, hx), py = hn::Mul(nz, hy);
+    V pz = hn::Neg(hn::MulAdd(nx, hx, hn::Mul(ny, hy)));
+    const V pinv = hn::Div(one, hn::Max(hn::Sqrt(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz)))),
+                                        hn::Set(d, 1e-37f)));
+    const M is_poly = hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingPolygon)));
+    swing_in = hn::Or(hn::And(is_poly, poly_in), hn::AndNot(is_poly, swing_in));
+    cx = hn::IfThenElse(is_poly, hn::Mul(px, pinv), cx);
+    cy = hn::IfThenElse(is_poly, hn::Mul(py, pinv), cy);
+    cz = hn::IfThenElse(is_poly, hn::Mul(pz, pinv), cz);
+  }
+  if (cd.any_ellipse) {
+    const V hn2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
+    const M flat = hn::Eq(hn2, zero);
+    const V hinv = hn::Div(one, hn::Sqrt(hn::IfThenElse(flat, one, hn2)));
+    const V ca = hn::IfThenElse(flat, one, hn::Mul(hx, hinv));
+    const V sa = hn::IfThenZeroElse(flat, hn::Mul(hy, hinv));
+    const V psi = hn::Mul(two, Atan2Pos(d, hn::Sqrt(r2), s));
+    const V qe = hn::MulAdd(hn::Mul(ca, ca), p.F(jt.inv_a2), hn::Mul(hn::Mul(sa, sa), p.F(jt.inv_b2)));
+    const M ell_in = hn::Le(hn::Mul(hn::Mul(psi, psi), qe), one);
+    const V f = hn::Div(one, hn::Sqrt(hn::IfThenElse(hn::Eq(qe, zero), one, qe)));
+    const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
+    const M is_ell = hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
+    swing_in = hn::Or(hn::And(is_ell, ell_in), hn::AndNot(is_ell, swing_in));
+    cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
+    cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
+    cz = hn::IfThenElse(is_ell, cf, cz);
+  }
+  const M swing_out = hn::AndNot(invalid, hn::Not(swing_in));
+
+  // NEAREST: the closest allowed direction replaces c (scalar, outside lanes).
+  if (proj == Projection::kNearest && !hn::AllFalse(d, swing_out)) {
+    constexpr size_t kMax = 16;
+    HWY_ALIGN float bx[kMax], by[kMax], bz[kMax], ox[kMax], oy[kMax], oz[kMax];
+    HWY_ALIGN int32_t jj[kMax];
+    hn::Store(ax2, d, bx), hn::Store(ay2, d, by), hn::Store(az, d, bz);
+    hn::Store(cx, d, ox), hn::Store(cy, d, oy), hn::Store(cz, d, oz);
+    if constexpr (kUniform) {
+      hn::Store(hn::Set(di, p.j0), di, jj);
+    } else {
+      hn::Store(p.jidx, di, jj);
+    }
+    const size_t N = hn::Lanes(d);
+    uint64_t bits[1] = {0};
+    hn::StoreMaskBits(d, swing_out, reinterpret_cast<uint8_t*>(bits));
+    for (size_t l = 0; l < N; ++l) {
+      if ((bits[0] >> l) & 1) {
+        const float a[3] = {bx[l], by[l], bz[l]};
+        float c[3] = {ox[l], oy[l], oz[l]};
+        NearestAllowedDirection(cd, jj[l], a, c);
+        ox[l] = c[0], oy[l] = c[1], oz[l] = c[2];
+      }
+    }
+    cx = hn::Load(d, ox), cy = hn::Load(d, oy), cz = hn::Load(d, oz);
+  }
+
+  // Twist end and excess.
+  const V ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
+  const V st = hn::Mul(two, hn::Mul(tw, tz));
+  const V max_c = p.F(jt.max_c), max_s = p.F(jt.max_s);
+  const V min_c = p.F(jt.min_c), min_s = p.F(jt.min_s);
+  const V dot_max = hn::MulAdd(ct, max_c, hn::Mul(st, max_s));
+  const V dot_min = hn::MulAdd(ct, min_c, hn::Mul(st, min_s));
+  const M to_max = hn::Or(hn::Gt(dot_max, dot_min),
+                          hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
+
+  if (out.twist_excess != nullptr) {
+    const V end_c = hn::IfThenElse(to_max, max_c, min_c);
+    const V end_s = hn::IfThenElse(to_max, max_s, min_s);
+    const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st, end_c)));
+    const V dt = hn::MulAdd(ct, end_c, hn::Mul(st, end_s));
+    const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
+    hn::StoreU(hn::IfThenElseZero(twist_out, ang), d, out.twist_excess + offset);
+  }
+  if (out.swing_excess != nullptr) {
+    // Angle between a' and c: atan2(|a' x c|, a' . c).
+    const V kx = hn::MulSub(ay2, cz, hn::Mul(az, cy));
+    const V ky = hn::MulSub(az, cx, hn::Mul(ax2, cz));
+    const V kz = hn::MulSub(ax2, cy, hn::Mul(ay2, cx));
+    const V cr = hn::Sqrt(hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
+    const V dt = hn::MulAdd(ax2, cx, hn::MulAdd(ay2, cy, hn::Mul(az, cz)));
+    const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
+    hn::StoreU(hn::IfThenElseZero(swing_out, ang), d, out.swing_excess + offset);
+  }
+
+  // Status byte.
+  VI st_bits = hn::IfThenElseZero(hn::RebindMask(di, swing_out), hn::Set(di, kStatusSwingOutside));
+  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, twist_out), hn::Set(di, kStatusTwistOutside)));
+  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, renorm), hn::Set(di, kStatusRenormalized)));
+  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, invalid), hn::Set(di, kStatusInvalidInput)));
+  const hn::Rebind<uint8_t, DI> du8;
+  hn::StoreU(hn::DemoteTo(du8, st_bits), du8, out.status + offset);
+
+  if (out.clamped == nullptr) return;
+  Quat4 res = qin;
+  const M any_out = hn::Or(swing_out, twist_out);
+  if (!hn::AllFalse(d, any_out)) {
+    // The input's swing = q_c twist^-1 = (t_w x - t_z y, t_w y + t_z x, 0, s).
+    V sx = hn::MulSub(tw, qc.x, hn::Mul(tz, qc.y));
+    V sy = hn::MulAdd(tw, qc.y, hn::Mul(tz, qc.x));
+    V sw = hn::MulAdd(qc.w, tw, hn::Mul(qc.z, tz));
+    // The clamped swing: the direct rotation z -> c, (-c_y, c_x, 0, 1 + c_z).
+    const V ncw = hn::Add(one, cz);
+    const V ninv = hn::Div(one, hn::Max(hn::Sqrt(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw)))),
+                                        hn::Set(d, 1e-37f)));
+    sx = hn::IfThenElse(swing_out, hn::Mul(hn::Neg(cy), ninv), sx);
+    sy = hn::IfThenElse(swing_out, hn::Mul(cx, ninv), sy);
+    sw = hn::IfThenElse(swing_out, hn::Mul(ncw, ninv), sw);
+    const V tz2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, p.F(jt.max_z), p.F(jt.min_z)), tz);
+    const V tw2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, p.F(jt.max_w), p.F(jt.min_w)), tw);
+    // swing' twist' with twist' = (0, 0, t_z', t_w').
+    Quat4 r{hn::MulAdd(sx, tw2, hn::Mul(sy, tz2)), hn::MulSub(sy, tw2, hn::Mul(sx, tz2)),
+            hn::Mul(sw, tz2), hn::Mul(sw, tw2)};
+    const V rn = hn::Div(one, hn::Sqrt(hn::MulAdd(r.x, r.x, hn::MulAdd(r.y, r.y, hn::MulAdd(r.z, r.z, hn::Mul(r.w, r.w))))));
+    r = {hn::Mul(r.x, rn), hn::Mul(r.y, rn), hn::Mul(r.z, rn), hn::Mul(r.w, rn)};
+    if (cd.any_frames) r = QMul(QMul(P, r), Conj(C));
+    const V dq = hn::MulAdd(r.x, qin.x, hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
+    const V rs = hn::IfThenElseZero(hn::Lt(dq, zero), hn::Set(d, -0.0f));
+    res.x = hn::IfThenElse(any_out, hn::Xor(r.x, rs), res.x);
+    res.y = hn::IfThenElse(any_out, hn::Xor(r.y, rs), res.y);
+    res.z = hn::IfThenElse(any_out, hn::Xor(r.z, rs), res.z);
+    res.w = hn::IfThenElse(any_out, hn::Xor(r.w, rs), res.w);
+  }
+  if (!hn::AllFalse(d, invalid)) {
+    res.x = hn::IfThenElse(invalid, p.F(jt.rx), res.x);
+    res.y = hn::IfThenElse(invalid, p.F(jt.ry), res.y);
+    res.z = hn::IfThenElse(invalid, p.F(jt.rz), res.z);
+    res.w = hn::IfThenElse(invalid, p.F(jt.rw), res.w);
+  }
+  hn::StoreInterleaved4(res.x, res.y, res.z, res.w, d, out.clamped + 4 * offset);
+}
+
+template <bool kUniform>
+void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t count,
+                 Projection proj, const Outputs& out) {
+  const D d;
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const int32_t J = static_cast<int32_t>(cd.joint_count);
+  Params<kUniform> p{d, di, 0, hn::Zero(di)};
+  HWY_ALIGN int32_t lane_joint[16];
+  for (size_t l = 0; l < N; ++l) lane_joint[l] = static_cast<int32_t>(l % J);
+  p.jidx = hn::Load(di, lane_joint);
+  const VI advance = hn::Set(di, static_cast<int32_t>(N % J));
+  const VI jv = hn::Set(di, J);
+
+  size_t i = 0;
+  for (; i + N <= count; i += N) {
+    EvaluateVector<kUniform>(cd, p, in + 4 * i, proj, out, i);
+    if constexpr (!kUniform) {
+      VI next = hn::Add(p.jidx, advance);
+      p.jidx = hn::IfThenElse(hn::Lt(next, jv), next, hn::Sub(next, jv));
+    }
+  }
+  if (i == count) return;
+  // The tail: through small buffers padded with identity quaternions.
+  const size_t rem = count - i;
+  HWY_ALIGN float qbuf[64];
+  HWY_ALIGN float cbuf[64];
+  HWY_ALIGN float sbuf[16], tbuf[16];
+  uint8_t stbuf[16];
+  for (size_t l = 0; l < N; ++l) {
+    qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
+    qbuf[4 * l + 3] = 1.0f;
+  }
+  std::memcpy(qbuf, in + 4 * i, rem * 4 * sizeof(float));
+  Outputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
+               out.twist_excess ? tbuf : nullptr, out.clamped ? cbuf : nullptr};
+  EvaluateVector<kUniform>(cd, p, qbuf, proj, tail, 0);
+  std::memcpy(out.status + i, stbuf, rem);
+  if (out.swing_excess) std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
+  if (out.twist_excess) std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
+  if (out.clamped) std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
+}
+
+void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
+                    Projection proj, uint8_t* status, float* swing_excess,
+                    float* twist_excess, float* clamped) {
+  const Outputs out{status, swing_excess, twist_excess, clamped};
+  if (cd.joint_count == 1) {
+    EvaluateAll<true>(cd, in, count, proj, out);
+  } else {
+    EvaluateAll<false>(cd, in, count, proj, out);
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace jointlimits::internal
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace jointlimits::internal {
+
+HWY_EXPORT(EvaluateKernel);
+
+void EvaluateDispatch(const CompiledData& cd, const float* in, size_t count,
+                      Projection proj, uint8_t* status, float* swing_excess,
+                      float* twist_excess, float* clamped) {
+  HWY_DYNAMIC_DISPATCH(EvaluateKernel)
+  (cd, in, count, proj, status, swing_excess, twist_excess, clamped);
+}
+
+}  // namespace jointlimits::internal
+#endif  // HWY_ONCE
