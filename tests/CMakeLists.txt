@@ -1,2 +1,5 @@
 add_subdirectory(core)
 add_subdirectory(server)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt)
+  add_subdirectory(conformance)
+endif()

@@ -165,10 +165,8 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
         const V3 nrm = Normalized(Cross(a, b));
         add_edge(nrm, b.x, b.y);
         if (e < n) {
-          geo.vx.push_back(float(a.x)), geo.vy.push_back(float(a.y)),
-              geo.vz.push_back(float(a.z));
-          geo.nx.push_back(float(nrm.x)), geo.ny.push_back(float(nrm.y)),
-              geo.nz.push_back(float(nrm.z));
+          geo.vx.push_back(a.x), geo.vy.push_back(a.y), geo.vz.push_back(a.z);
+          geo.nx.push_back(nrm.x), geo.ny.push_back(nrm.y), geo.nz.push_back(nrm.z);
         }
       }
       const PolygonBins& pb = poly_bins[j];
@@ -195,13 +193,13 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       const double lo = js.twist->min_deg * kDegToRad;
       const double hi = js.twist->max_deg * kDegToRad;
       t.has_twist.push_back(1.0f);
-      // For the full range sin(+-90) is exactly +-1: nothing is outside.
-      t.sin_hmin.push_back(js.twist->min_deg <= -180.0 ? -2.0f
-                                                       : float(std::sin(lo / 2)));
-      t.sin_hmax.push_back(js.twist->max_deg >= 180.0 ? 2.0f
-                                                      : float(std::sin(hi / 2)));
-      t.min_z.push_back(float(std::sin(lo / 2))), t.min_w.push_back(float(std::cos(lo / 2)));
-      t.max_z.push_back(float(std::sin(hi / 2))), t.max_w.push_back(float(std::cos(hi / 2)));
+      // At +-180 the half angle is +-90: exactly (+-1, 0), so that the range
+      // [-180, 180] admits t = 180 (cos(pi/2) rounds to 6e-17, not 0).
+      const bool lo_end = js.twist->min_deg <= -180.0, hi_end = js.twist->max_deg >= 180.0;
+      t.min_z.push_back(lo_end ? -1.0f : float(std::sin(lo / 2)));
+      t.min_w.push_back(lo_end ? 0.0f : float(std::cos(lo / 2)));
+      t.max_z.push_back(hi_end ? 1.0f : float(std::sin(hi / 2)));
+      t.max_w.push_back(hi_end ? 0.0f : float(std::cos(hi / 2)));
       t.min_c.push_back(float(std::cos(lo))), t.min_s.push_back(float(std::sin(lo)));
       t.max_c.push_back(float(std::cos(hi))), t.max_s.push_back(float(std::sin(hi)));
       // The middle of the excluded arc (max, min + 360); a plain clamp of it
@@ -211,9 +209,9 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       t.tie_to_max.push_back(mid > js.twist->max_deg ? 1.0f : 0.0f);
     } else {
       t.has_twist.push_back(0.0f);
-      t.sin_hmin.push_back(-2.0f), t.sin_hmax.push_back(2.0f);
-      t.min_z.push_back(0), t.min_w.push_back(1), t.max_z.push_back(0),
-          t.max_w.push_back(1);
+      // As the range [-180, 180]: half angles -90 and 90 admit every twist.
+      t.min_z.push_back(-1), t.min_w.push_back(0), t.max_z.push_back(1),
+          t.max_w.push_back(0);
       t.min_c.push_back(1), t.min_s.push_back(0), t.max_c.push_back(1),
           t.max_s.push_back(0);
       t.tie_to_max.push_back(0);
@@ -223,14 +221,13 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   // Pad every per-joint array so gathers and aligned loads stay in bounds.
   for (auto* v : {&t.px, &t.py, &t.pz, &t.cx, &t.cy, &t.cz, &t.rx, &t.ry,
                   &t.rz, &t.inv_a2, &t.inv_b2, &t.bin_scale, &t.has_twist,
-                  &t.min_z, &t.max_z, &t.min_s, &t.max_s, &t.tie_to_max}) {
+                  &t.min_w, &t.max_w, &t.min_s, &t.max_s, &t.tie_to_max}) {
     PadTo(*v, padded, 0.0f);
   }
-  for (auto* v : {&t.pw, &t.cw, &t.rw, &t.min_w, &t.max_w, &t.min_c, &t.max_c}) {
+  for (auto* v : {&t.pw, &t.cw, &t.rw, &t.max_z, &t.min_c, &t.max_c}) {
     PadTo(*v, padded, 1.0f);
   }
-  PadTo(t.sin_hmin, padded, -2.0f);
-  PadTo(t.sin_hmax, padded, 2.0f);
+  PadTo(t.min_z, padded, -1.0f);
   for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last}) {
     PadTo(*v, padded, int32_t{0});
   }

@@ -4,9 +4,9 @@
 /// can gather the parameters of its own joint, and float32 so that the kernel
 /// never converts. All angles that the kernel compares are stored as the
 /// sines and cosines it needs, so evaluation needs no trigonometry:
-///   - twist: t in [min, max]  <=>  sin(min/2) <= t_z <= sin(max/2), where
-///     (t_z, t_w) = (sin(t/2), cos(t/2)) is the twist quaternion with t_w >= 0
-///     (sin is increasing on [-90, 90] degrees);
+///   - twist: t in [min, max]  <=>  sin(t/2 - min/2) >= 0 and
+///     sin(max/2 - t/2) >= 0, from (t_z, t_w) = (sin(t/2), cos(t/2)), the twist
+///     quaternion with t_w >= 0 (half angles within [-90, 90] degrees);
 ///   - polygon: a' is inside  <=>  a' . n_e >= 0, n_e = v_e x v_(e+1) the
 ///     great-circle normal of the edge e whose azimuth sector holds a';
 ///   - ellipse: inside  <=>  psi^2 (cos^2(alpha)/a^2 + sin^2(alpha)/b^2) <= 1.
@@ -37,10 +37,10 @@ struct JointTable {
   // pseudo-angle spans [0, 4)), and the last bin index.
   AlignedVector<int32_t> bin_offset, bin_last;
   AlignedVector<float> bin_scale;
-  // Twist: 1 when limited; sin(min/2), sin(max/2); the clamped twist
-  // quaternions (z, w) at each end; (cos, sin) of each end's full angle; 1
-  // when an exact tie between both ends goes to max.
-  AlignedVector<float> has_twist, sin_hmin, sin_hmax;
+  // Twist: 1 when limited; the twist quaternions (z, w) = (sin, cos) of half
+  // of each end (unlimited: the ends -180 and 180); (cos, sin) of each end's
+  // full angle; 1 when an exact tie between both ends goes to max.
+  AlignedVector<float> has_twist;
   AlignedVector<float> min_z, min_w, max_z, max_w;
   AlignedVector<float> min_c, min_s, max_c, max_s;
   AlignedVector<float> tie_to_max;
@@ -58,8 +58,8 @@ struct EdgeTable {
 
 /// One polygon, in double precision, for the NEAREST projection.
 struct PolygonGeometry {
-  std::vector<float> vx, vy, vz;  ///< unit vertices
-  std::vector<float> nx, ny, nz;  ///< unit edge normals
+  std::vector<double> vx, vy, vz;  ///< unit vertices
+  std::vector<double> nx, ny, nz;  ///< unit edge normals
 };
 
 struct CompiledData {

@@ -34,6 +34,10 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
                              out.status, out.swing_excess_deg,
                              out.twist_excess_deg, out.clamped);
   uint32_t violating = 0;
+  if (J == 1) {
+    for (size_t f = 0; f < count; ++f) violating += (out.status[f] & kStatusOutside) != 0;
+    return violating;
+  }
   for (size_t f = 0; f < in.frame_count; ++f) {
     uint8_t any = 0;
     const uint8_t* st = out.status + f * J;

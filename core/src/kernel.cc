@@ -9,8 +9,8 @@
 ///     if ||q| - 1| > 1e-3 (|q| = m |q/m|, so huge components do not overflow);
 ///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0 (or w = 0 and z < 0);
 ///  3. twist (Jolt's GetSwingTwist): s = |(z, w)|, (t_z, t_w) = (z, w) / s
-///     (identity when s = 0, a 180-degree swing); inside iff
-///     sin(min/2) <= t_z <= sin(max/2);
+///     (identity when s = 0, a 180-degree swing); with h = t/2 in [-90, 90],
+///     inside iff sin(h - min/2) >= 0 and sin(max/2 - h) >= 0;
 ///  4. swing direction a' = R(q_c) z = (2h, w^2 + z^2 - x^2 - y^2) with
 ///     h = (xz + wy, yz - wx) (the paper's eq. 10); at s = 0, h = (y, -x);
 ///  5. polygon: the pseudo-angle of h picks a bin, the bin its edge e (one
@@ -43,6 +43,8 @@ using VI = hn::Vec<DI>;
 using M = hn::Mask<D>;
 
 constexpr float kRadToDeg = 57.29577951308232f;
+/// Joint-major gathers use 32-bit indices l * 4 J: far below overflow.
+constexpr size_t kMaxJointMajorJoints = 1 << 20;
 
 struct Quat4 {
   V x, y, z, w;
@@ -60,6 +62,31 @@ HWY_INLINE Quat4 QMul(const Quat4& a, const Quat4& b) {
 
 HWY_INLINE Quat4 Conj(const Quat4& q) {
   return {hn::Neg(q.x), hn::Neg(q.y), hn::Neg(q.z), q.w};
+}
+
+/// 1/sqrt(x) from the hardware estimate and one Newton step
+/// (y' = y (1.5 - 0.5 x y^2)): relative error ~1e-7 on AVX-512 (14-bit
+/// estimate) and ~5e-6 where the estimate is 12-bit; a second step there.
+HWY_INLINE V RSqrt(D d, V x) {
+  V y = hn::ApproximateReciprocalSqrt(x);
+  const V half = hn::Set(d, 0.5f), three_half = hn::Set(d, 1.5f);
+  const V hx = hn::Mul(half, x);
+  y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), three_half));
+#if HWY_TARGET != HWY_AVX3 && HWY_TARGET != HWY_AVX3_DL
+  y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), three_half));
+#endif
+  return y;
+}
+
+/// 1/x from the hardware estimate and Newton steps (y' = y (2 - x y)).
+HWY_INLINE V Recip(D d, V x) {
+  V y = hn::ApproximateReciprocal(x);
+  const V two = hn::Set(d, 2.0f);
+  y = hn::Mul(y, hn::NegMulAdd(x, y, two));
+#if HWY_TARGET != HWY_AVX3 && HWY_TARGET != HWY_AVX3_DL
+  y = hn::Mul(y, hn::NegMulAdd(x, y, two));
+#endif
+  return y;
 }
 
 /// atan2(y, x) for y >= 0 via Highway's atan on [0, 1].
@@ -98,34 +125,96 @@ struct Outputs {
   float* clamped;
 };
 
-/// Evaluates Lanes(d) consecutive quaternions starting at `in`.
-template <bool kUniform>
+/// Where one vector of results goes: consecutive quaternions from `offset`.
+struct ContiguousSink {
+  const Outputs& out;
+  size_t offset;
+  bool swing_excess() const { return out.swing_excess != nullptr; }
+  bool twist_excess() const { return out.twist_excess != nullptr; }
+  bool clamped() const { return out.clamped != nullptr; }
+  HWY_INLINE void Status(VI bits) const {
+    const DI di;
+    const hn::Rebind<uint8_t, DI> du8;
+    hn::StoreU(hn::DemoteTo(du8, bits), du8, out.status + offset);
+  }
+  HWY_INLINE void SwingExcess(V v) const { hn::StoreU(v, D(), out.swing_excess + offset); }
+  HWY_INLINE void TwistExcess(V v) const { hn::StoreU(v, D(), out.twist_excess + offset); }
+  HWY_INLINE void Clamped(const Quat4& q) const {
+    hn::StoreInterleaved4(q.x, q.y, q.z, q.w, D(), out.clamped + 4 * offset);
+  }
+};
+
+/// Joint-major: lane l is frame f0 + l of one joint, element (f0 + l) J + j.
+struct StridedSink {
+  const Outputs& out;
+  size_t base;  // f0 J + j
+  VI index;     // l J
+  size_t stride;  // J
+  bool swing_excess() const { return out.swing_excess != nullptr; }
+  bool twist_excess() const { return out.twist_excess != nullptr; }
+  bool clamped() const { return out.clamped != nullptr; }
+  HWY_INLINE void Status(VI bits) const {
+    const DI di;
+    HWY_ALIGN int32_t b[16];
+    hn::Store(bits, di, b);
+    for (size_t l = 0; l < hn::Lanes(di); ++l) out.status[base + l * stride] = uint8_t(b[l]);
+  }
+  HWY_INLINE void SwingExcess(V v) const {
+    hn::ScatterIndex(v, D(), out.swing_excess + base, index);
+  }
+  HWY_INLINE void TwistExcess(V v) const {
+    hn::ScatterIndex(v, D(), out.twist_excess + base, index);
+  }
+  HWY_INLINE void Clamped(const Quat4& q) const {
+    const DI di;
+    const VI i4 = hn::ShiftLeft<2>(index);
+    float* o = out.clamped + 4 * base;
+    hn::ScatterIndex(q.x, D(), o, i4);
+    hn::ScatterIndex(q.y, D(), o + 1, i4);
+    hn::ScatterIndex(q.z, D(), o + 2, i4);
+    hn::ScatterIndex(q.w, D(), o + 3, i4);
+    (void)di;
+  }
+};
+
+/// Evaluates one vector of quaternions `q`, lane l of joint p's lane l.
+template <bool kUniform, class Sink>
 HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p,
-                               const float* HWY_RESTRICT in, Projection proj,
-                               const Outputs& out, size_t offset) {
+                               Quat4 q, Projection proj, const Sink& out) {
   const D d;
   const DI di;
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
   const JointTable& jt = cd.joints;
 
-  Quat4 q;
-  hn::LoadInterleaved4(d, in, q.x, q.y, q.z, q.w);
-
-  // 1. Hygiene.
-  const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
-                           hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
-  const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
-                      hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
-  const V safe_m = hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
-  const V inv_m = hn::Div(one, safe_m);
-  q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m), hn::Mul(q.w, inv_m)};
-  const V n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
-  const V nrm_scaled = hn::Sqrt(n2);
-  const V norm = hn::Mul(nrm_scaled, safe_m);
-  const M invalid = hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
-  const M renorm = hn::AndNot(
-      invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
-  const V inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
+  // 1. Hygiene. Fast path: every lane finite with a norm^2 far from
+  // overflow and underflow; otherwise scale by the largest component first.
+  const Quat4 q_raw = q;
+  V n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+  M invalid, renorm;
+  V inv_n;  // 1 / |q|, 1 where invalid
+  const M plain = hn::And(hn::Gt(n2, hn::Set(d, kMinNorm * kMinNorm)), hn::Lt(n2, hn::Set(d, 1e30f)));
+  if (HWY_LIKELY(hn::AllTrue(d, plain))) {
+    invalid = hn::Not(plain);  // all false
+    inv_n = RSqrt(d, n2);
+    // ||q| - 1| > tol  <=>  |n2 - 1| > tol (2 + tol) for n2 > 0, |q| = sqrt(n2).
+    const V lo = hn::Set(d, (1.0f - kNormTolerance) * (1.0f - kNormTolerance));
+    const V hi = hn::Set(d, (1.0f + kNormTolerance) * (1.0f + kNormTolerance));
+    renorm = hn::Or(hn::Lt(n2, lo), hn::Gt(n2, hi));
+  } else {
+    const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
+                             hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
+    const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
+                        hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
+    const V safe_m = hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
+    const V inv_m = hn::Div(one, safe_m);
+    q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m), hn::Mul(q.w, inv_m)};
+    n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+    const V nrm_scaled = hn::Sqrt(n2);
+    const V norm = hn::Mul(nrm_scaled, safe_m);
+    invalid = hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
+    renorm = hn::AndNot(invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
+    inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
+  }
   Quat4 qin;  // the normalized input (identity where invalid)
   qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
   qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
@@ -148,21 +237,28 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   // 3. Twist.
   const V s2 = hn::MulAdd(qc.z, qc.z, hn::Mul(qc.w, qc.w));
   const M degenerate = hn::Lt(s2, hn::Set(d, 1e-36f));
-  const V s = hn::Sqrt(s2);
-  const V inv_s = hn::Div(one, hn::IfThenElse(degenerate, one, s));
+  const V inv_s = RSqrt(d, hn::IfThenElse(degenerate, one, s2));
+  const V s = hn::Mul(s2, inv_s);
   const V tz = hn::IfThenZeroElse(degenerate, hn::Mul(qc.z, inv_s));
   const V tw = hn::IfThenElse(degenerate, one, hn::Mul(qc.w, inv_s));
-  const M twist_in = hn::And(hn::Ge(tz, p.F(jt.sin_hmin)), hn::Le(tz, p.F(jt.sin_hmax)));
+  // h = t/2 in [-90, 90]: h >= h_min <=> sin(h - h_min) >= 0 and
+  // h <= h_max <=> sin(h_max - h) >= 0; well conditioned even near t = 180.
+  const V min_z = p.F(jt.min_z), min_w = p.F(jt.min_w);
+  const V max_z = p.F(jt.max_z), max_w = p.F(jt.max_w);
+  const M twist_in = hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
+                             hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero));
   const M twist_out = hn::AndNot(invalid, hn::Not(twist_in));
 
   // 4. Swing direction a' = (2h, az).
   const V r2 = hn::MulAdd(qc.x, qc.x, hn::Mul(qc.y, qc.y));
   V hx = hn::MulAdd(qc.x, qc.z, hn::Mul(qc.w, qc.y));
   V hy = hn::MulSub(qc.y, qc.z, hn::Mul(qc.w, qc.x));
-  hx = hn::IfThenElse(degenerate, qc.y, hx);
-  hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
   const V az = hn::Sub(s2, r2);
   const V ax2 = hn::Mul(two, hx), ay2 = hn::Mul(two, hy);
+  // h is the meridian's direction: at a half turn a' = -z has none, and the
+  // swing axis (x, y) gives it, h = (y, -x).
+  hx = hn::IfThenElse(degenerate, qc.y, hx);
+  hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
 
   // 5. Swing limit: inside mask and radial clamp point c.
   M swing_in = hn::FirstN(d, Lanes(d));  // none: all inside
@@ -171,7 +267,7 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   if (cd.any_polygon) {
     const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
     const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
-    const V pr = hn::Div(hy, den);
+    const V pr = hn::Mul(hy, Recip(d, den));
     const V pa = hn::IfThenElse(
         hn::Lt(hx, zero), hn::Sub(two, pr),
         hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
@@ -191,8 +287,8 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     const M poly_in = hn::Ge(dotn, zero);
     V px = hn::Mul(nz, hx), py = hn::Mul(nz, hy);
     V pz = hn::Neg(hn::MulAdd(nx, hx, hn::Mul(ny, hy)));
-    const V pinv = hn::Div(one, hn::Max(hn::Sqrt(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz)))),
-                                        hn::Set(d, 1e-37f)));
+    const V pinv = RSqrt(d, hn::Max(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz))),
+                                    hn::Set(d, 1e-30f)));
     const M is_poly = hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingPolygon)));
     swing_in = hn::Or(hn::And(is_poly, poly_in), hn::AndNot(is_poly, swing_in));
     cx = hn::IfThenElse(is_poly, hn::Mul(px, pinv), cx);
@@ -217,6 +313,19 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     cz = hn::IfThenElse(is_ell, cf, cz);
   }
   const M swing_out = hn::AndNot(invalid, hn::Not(swing_in));
+
+  // The excess is psi - f(alpha) for either projection: the angle from a'
+  // to the radial point, computed before NEAREST moves c.
+  V swing_excess_deg = zero;
+  if (out.swing_excess()) {
+    // Angle between a' and c: atan2(|a' x c|, a' . c).
+    const V kx = hn::MulSub(ay2, cz, hn::Mul(az, cy));
+    const V ky = hn::MulSub(az, cx, hn::Mul(ax2, cz));
+    const V kz = hn::MulSub(ax2, cy, hn::Mul(ay2, cx));
+    const V cr = hn::Sqrt(hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
+    const V dt = hn::MulAdd(ax2, cx, hn::MulAdd(ay2, cy, hn::Mul(az, cz)));
+    swing_excess_deg = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
+  }
 
   // NEAREST: the closest allowed direction replaces c (scalar, outside lanes).
   if (proj == Projection::kNearest && !hn::AllFalse(d, swing_out)) {
@@ -254,35 +363,27 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   const M to_max = hn::Or(hn::Gt(dot_max, dot_min),
                           hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
 
-  if (out.twist_excess != nullptr) {
+  if (out.twist_excess()) {
     const V end_c = hn::IfThenElse(to_max, max_c, min_c);
     const V end_s = hn::IfThenElse(to_max, max_s, min_s);
     const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st, end_c)));
     const V dt = hn::MulAdd(ct, end_c, hn::Mul(st, end_s));
     const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
-    hn::StoreU(hn::IfThenElseZero(twist_out, ang), d, out.twist_excess + offset);
+    out.TwistExcess(hn::IfThenElseZero(twist_out, ang));
   }
-  if (out.swing_excess != nullptr) {
-    // Angle between a' and c: atan2(|a' x c|, a' . c).
-    const V kx = hn::MulSub(ay2, cz, hn::Mul(az, cy));
-    const V ky = hn::MulSub(az, cx, hn::Mul(ax2, cz));
-    const V kz = hn::MulSub(ax2, cy, hn::Mul(ay2, cx));
-    const V cr = hn::Sqrt(hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
-    const V dt = hn::MulAdd(ax2, cx, hn::MulAdd(ay2, cy, hn::Mul(az, cz)));
-    const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
-    hn::StoreU(hn::IfThenElseZero(swing_out, ang), d, out.swing_excess + offset);
-  }
+  if (out.swing_excess()) out.SwingExcess(hn::IfThenElseZero(swing_out, swing_excess_deg));
 
   // Status byte.
   VI st_bits = hn::IfThenElseZero(hn::RebindMask(di, swing_out), hn::Set(di, kStatusSwingOutside));
   st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, twist_out), hn::Set(di, kStatusTwistOutside)));
   st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, renorm), hn::Set(di, kStatusRenormalized)));
   st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, invalid), hn::Set(di, kStatusInvalidInput)));
-  const hn::Rebind<uint8_t, DI> du8;
-  hn::StoreU(hn::DemoteTo(du8, st_bits), du8, out.status + offset);
+  out.Status(st_bits);
 
-  if (out.clamped == nullptr) return;
-  Quat4 res = qin;
+  if (!out.clamped()) return;
+  // Inside: the input itself, renormalized only when flagged.
+  Quat4 res{hn::IfThenElse(renorm, qin.x, q_raw.x), hn::IfThenElse(renorm, qin.y, q_raw.y),
+            hn::IfThenElse(renorm, qin.z, q_raw.z), hn::IfThenElse(renorm, qin.w, q_raw.w)};
   const M any_out = hn::Or(swing_out, twist_out);
   if (!hn::AllFalse(d, any_out)) {
     // The input's swing = q_c twist^-1 = (t_w x - t_z y, t_w y + t_z x, 0, s).
@@ -291,17 +392,17 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     V sw = hn::MulAdd(qc.w, tw, hn::Mul(qc.z, tz));
     // The clamped swing: the direct rotation z -> c, (-c_y, c_x, 0, 1 + c_z).
     const V ncw = hn::Add(one, cz);
-    const V ninv = hn::Div(one, hn::Max(hn::Sqrt(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw)))),
-                                        hn::Set(d, 1e-37f)));
+    const V ninv = RSqrt(d, hn::Max(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw))),
+                                    hn::Set(d, 1e-30f)));
     sx = hn::IfThenElse(swing_out, hn::Mul(hn::Neg(cy), ninv), sx);
     sy = hn::IfThenElse(swing_out, hn::Mul(cx, ninv), sy);
     sw = hn::IfThenElse(swing_out, hn::Mul(ncw, ninv), sw);
-    const V tz2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, p.F(jt.max_z), p.F(jt.min_z)), tz);
-    const V tw2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, p.F(jt.max_w), p.F(jt.min_w)), tw);
+    const V tz2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, max_z, min_z), tz);
+    const V tw2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, max_w, min_w), tw);
     // swing' twist' with twist' = (0, 0, t_z', t_w').
     Quat4 r{hn::MulAdd(sx, tw2, hn::Mul(sy, tz2)), hn::MulSub(sy, tw2, hn::Mul(sx, tz2)),
             hn::Mul(sw, tz2), hn::Mul(sw, tw2)};
-    const V rn = hn::Div(one, hn::Sqrt(hn::MulAdd(r.x, r.x, hn::MulAdd(r.y, r.y, hn::MulAdd(r.z, r.z, hn::Mul(r.w, r.w))))));
+    const V rn = RSqrt(d, hn::MulAdd(r.x, r.x, hn::MulAdd(r.y, r.y, hn::MulAdd(r.z, r.z, hn::Mul(r.w, r.w)))));
     r = {hn::Mul(r.x, rn), hn::Mul(r.y, rn), hn::Mul(r.z, rn), hn::Mul(r.w, rn)};
     if (cd.any_frames) r = QMul(QMul(P, r), Conj(C));
     const V dq = hn::MulAdd(r.x, qin.x, hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
@@ -317,7 +418,36 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     res.z = hn::IfThenElse(invalid, p.F(jt.rz), res.z);
     res.w = hn::IfThenElse(invalid, p.F(jt.rw), res.w);
   }
-  hn::StoreInterleaved4(res.x, res.y, res.z, res.w, d, out.clamped + 4 * offset);
+  out.Clamped(res);
+}
+
+template <bool kUniform>
+HWY_INLINE void EvaluateContiguous(const CompiledData& cd, const Params<kUniform>& p,
+                                   const float* HWY_RESTRICT in, Projection proj,
+                                   const Outputs& out, size_t offset) {
+  Quat4 q;
+  hn::LoadInterleaved4(D(), in, q.x, q.y, q.z, q.w);
+  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink{out, offset});
+}
+
+/// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its
+/// joint's limit (broadcast, no parameter gathers); the quaternions are
+/// gathered with stride 4 J and the results scattered back.
+void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in, size_t f0,
+                        Projection proj, const Outputs& out) {
+  const D d;
+  const DI di;
+  const size_t J = cd.joint_count;
+  const VI idx = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(J)));
+  const VI idx4 = hn::ShiftLeft<2>(idx);
+  for (size_t j = 0; j < J; ++j) {
+    const Params<true> p{d, di, static_cast<int32_t>(j), hn::Zero(di)};
+    const size_t base = f0 * J + j;
+    const float* src = in + 4 * base;
+    Quat4 q{hn::GatherIndex(d, src, idx4), hn::GatherIndex(d, src + 1, idx4),
+            hn::GatherIndex(d, src + 2, idx4), hn::GatherIndex(d, src + 3, idx4)};
+    EvaluateVector<true>(cd, p, q, proj, StridedSink{out, base, idx, J});
+  }
 }
 
 template <bool kUniform>
@@ -336,7 +466,7 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t co
 
   size_t i = 0;
   for (; i + N <= count; i += N) {
-    EvaluateVector<kUniform>(cd, p, in + 4 * i, proj, out, i);
+    EvaluateContiguous<kUniform>(cd, p, in + 4 * i, proj, out, i);
     if constexpr (!kUniform) {
       VI next = hn::Add(p.jidx, advance);
       p.jidx = hn::IfThenElse(hn::Lt(next, jv), next, hn::Sub(next, jv));
@@ -356,7 +486,7 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t co
   std::memcpy(qbuf, in + 4 * i, rem * 4 * sizeof(float));
   Outputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
                out.twist_excess ? tbuf : nullptr, out.clamped ? cbuf : nullptr};
-  EvaluateVector<kUniform>(cd, p, qbuf, proj, tail, 0);
+  EvaluateContiguous<kUniform>(cd, p, qbuf, proj, tail, 0);
   std::memcpy(out.status + i, stbuf, rem);
   if (out.swing_excess) std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
   if (out.twist_excess) std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
@@ -367,10 +497,24 @@ void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
                     Projection proj, uint8_t* status, float* swing_excess,
                     float* twist_excess, float* clamped) {
   const Outputs out{status, swing_excess, twist_excess, clamped};
-  if (cd.joint_count == 1) {
+  const size_t J = cd.joint_count;
+  if (J == 1) {
     EvaluateAll<true>(cd, in, count, proj, out);
-  } else {
-    EvaluateAll<false>(cd, in, count, proj, out);
+    return;
+  }
+  // Many frames: joint-major blocks of Lanes frames; the remaining frames
+  // (and single-frame batches) gather each lane's own joint parameters.
+  const size_t N = hn::Lanes(D());
+  const size_t frames = count / J;
+  size_t f = 0;
+  if (N > 1 && J <= kMaxJointMajorJoints) {
+    for (; f + N <= frames; f += N) EvaluateJointMajor(cd, in, f, proj, out);
+  }
+  if (f < frames) {
+    const Outputs rest{status + f * J, swing_excess ? swing_excess + f * J : nullptr,
+                       twist_excess ? twist_excess + f * J : nullptr,
+                       clamped ? clamped + 4 * f * J : nullptr};
+    EvaluateAll<false>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);
   }
 }
 

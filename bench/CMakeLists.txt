@@ -1,0 +1,4 @@
+# jointlimits-bench: the core's figures (Google Benchmark; not a timed test).
+add_executable(jointlimits-bench kernel_bench.cc)
+target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
+                                                benchmark::benchmark)

@@ -1,0 +1,127 @@
+// Every fast path (each SIMD target and the forced-scalar mode) against the
+// double-precision reference, on seeded random limits and rotations.
+#include <cstring>
+#include <map>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "test_support.h"
+
+namespace jointlimits::testing {
+namespace {
+
+class FastPathTest : public ::testing::TestWithParam<FastPath> {};
+
+/// The kind of a MatchesReference failure: the words after "problem: " up to
+/// the first number, with the projection.
+std::string ProblemKind(const std::string& message) {
+  const size_t at = message.find("problem: ");
+  std::string kind = at == std::string::npos ? message : message.substr(at + 9);
+  kind = kind.substr(0, kind.find_first_of("0123456789("));
+  const bool nearest = message.find(" NEAREST\n") != std::string::npos;
+  return kind + (nearest ? "[NEAREST]" : "[RADIAL]");
+}
+
+TEST(FastPaths, AtLeastOneSimdTargetIsAvailable) {
+  EXPECT_FALSE(AvailableSimdTargets().empty());
+}
+
+TEST_P(FastPathTest, ForcingTheTargetTakesEffect) {
+  if (GetParam().scalar) {
+    ScopedFastPath path(GetParam());
+    const std::string active = ActiveSimdTarget();
+    EXPECT_THAT(active, ::testing::AnyOf("EMU128", "SCALAR"));
+    return;
+  }
+  ScopedFastPath path(GetParam());
+  EXPECT_STREQ(ActiveSimdTarget(), SimdTargetName(GetParam().target));
+}
+
+/// The output variants every batch runs with.
+const Outputs kVariants[] = {
+    {.excess = true, .clamped = true, .in_place = false},
+    {.excess = false, .clamped = false, .in_place = false},
+    {.excess = true, .clamped = false, .in_place = false},
+    {.excess = false, .clamped = true, .in_place = true},
+};
+
+TEST_P(FastPathTest, RandomLimitsAndRotationsMatchTheReference) {
+  const std::vector<RandomCase>& cases = RandomCases();
+  ASSERT_FALSE(cases.empty());
+  ScopedFastPath path(GetParam());
+  size_t checked = 0, failures = 0;
+  std::map<std::string, size_t> kinds;  // failures by kind of problem
+  for (const RandomCase& c : cases) {
+    const size_t joints = c.spec.joints.size();
+    for (Projection p : {Projection::kRadial, Projection::kNearest}) {
+      const std::vector<ref::Result>& want = c.For(p);
+      for (const Outputs& o : kVariants) {
+        const BatchResult got = RunBatch(*c.set, c.in, c.frames, p, o);
+        for (size_t e = 0; e < c.frames * joints; ++e) {
+          KernelAnswer k;
+          k.status = got.status[e];
+          if (o.excess) {
+            k.swing_excess = &got.swing_excess[e];
+            k.twist_excess = &got.twist_excess[e];
+          }
+          if (!got.clamped.empty()) k.clamped = &got.clamped[4 * e];
+          ++checked;
+          auto m = MatchesReference(c.spec.joints[e % joints], &c.in[4 * e], p,
+                                    want[e], k);
+          if (!m) ++kinds[ProblemKind(m.message())];
+          if (!m && ++failures <= 12) {
+            ADD_FAILURE() << "frame " << e / joints << " of " << c.frames
+                          << ", joint " << e % joints << " of " << joints
+                          << " (excess " << o.excess << ", clamped "
+                          << o.clamped << ", in place " << o.in_place
+                          << "): " << m.message();
+          }
+        }
+      }
+    }
+  }
+  std::string summary;
+  for (const auto& [kind, n] : kinds) {
+    summary += absl::StrCat("\n  ", n, " x ", kind);
+  }
+  EXPECT_EQ(failures, 0u) << "of " << checked << " answers:" << summary;
+}
+
+TEST_P(FastPathTest, ReturnsTheNumberOfFramesWithAJointOutside) {
+  ScopedFastPath path(GetParam());
+  for (const RandomCase& c : RandomCases()) {
+    const size_t joints = c.spec.joints.size();
+    const BatchResult got =
+        RunBatch(*c.set, c.in, c.frames, Projection::kRadial, {});
+    uint32_t want = 0;
+    for (size_t f = 0; f < c.frames; ++f) {
+      bool any = false;
+      for (size_t j = 0; j < joints; ++j) {
+        any = any || (got.status[f * joints + j] & kStatusOutside);
+      }
+      want += any;
+    }
+    EXPECT_EQ(got.frames_outside, want);
+  }
+}
+
+TEST_P(FastPathTest, ZeroFramesWritesNothing) {
+  ScopedFastPath path(GetParam());
+  const RandomCase& c = RandomCases().front();
+  uint8_t status = 0x5a;
+  float excess = 7.0f, clamped[4] = {1, 2, 3, 4};
+  EvalInput in{c.in.data(), 0, Projection::kRadial};
+  EvalOutput out{&status, &excess, &excess, clamped};
+  EXPECT_EQ(c.set->Evaluate(in, out), 0u);
+  EXPECT_EQ(status, 0x5a);
+  EXPECT_EQ(excess, 7.0f);
+  EXPECT_EQ(clamped[3], 4.0f);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllPaths, FastPathTest,
+                         ::testing::ValuesIn(AllFastPaths()), FastPathTestName);
+
+}  // namespace
+}  // namespace jointlimits::testing
