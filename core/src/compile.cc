@@ -140,7 +140,9 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
     auto is_identity = [](const Q& q) {
       return q.x == 0 && q.y == 0 && q.z == 0 && q.w == 1;
     };
-    if (!is_identity(P) || !is_identity(C)) cd->any_frames = true;
+    const bool has_frames = !is_identity(P) || !is_identity(C);
+    cd->joint_has_frames.push_back(has_frames ? 1 : 0);
+    if (has_frames) cd->any_frames = true;
     t.px.push_back(P.x), t.py.push_back(P.y), t.pz.push_back(P.z),
         t.pw.push_back(P.w);
     t.cx.push_back(C.x), t.cy.push_back(C.y), t.cz.push_back(C.z),

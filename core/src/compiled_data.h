@@ -65,6 +65,7 @@ struct PolygonGeometry {
 struct CompiledData {
   size_t joint_count = 0;
   bool any_frames = false;       ///< some joint has P or C not identity
+  std::vector<uint8_t> joint_has_frames;  ///< per joint: P or C not identity
   bool any_polygon = false;
   bool any_ellipse = false;
   int32_t max_walk = 1;  ///< most sector steps one bin needs (>= 1)

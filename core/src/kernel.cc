@@ -112,6 +112,16 @@ struct Params {
     if constexpr (kUniform) return hn::Set(d, a[j0]);
     return hn::GatherIndex(d, a.data(), jidx);
   }
+  /// Which parts of the kernel this vector needs: with one joint in every
+  /// lane, just that joint's swing kind and frames; otherwise the set's.
+  HWY_INLINE bool NeedsFrames(const CompiledData& cd) const {
+    if constexpr (kUniform) return cd.joint_has_frames[j0] != 0;
+    return cd.any_frames;
+  }
+  HWY_INLINE bool NeedsKind(const CompiledData& cd, int32_t kind) const {
+    if constexpr (kUniform) return cd.joints.swing_kind[j0] == kind;
+    return kind == kSwingPolygon ? cd.any_polygon : cd.any_ellipse;
+  }
   HWY_INLINE VI I(const AlignedVector<int32_t>& a) const {
     if constexpr (kUniform) return hn::Set(di, a[j0]);
     return hn::GatherIndex(di, a.data(), jidx);
@@ -191,7 +201,8 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   const Quat4 q_raw = q;
   V n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
   M invalid, renorm;
-  V inv_n;  // 1 / |q|, 1 where invalid
+  V inv_n;    // 1 / |q|, 1 where invalid
+  Quat4 qin;  // the normalized input (identity where invalid)
   const M plain = hn::And(hn::Gt(n2, hn::Set(d, kMinNorm * kMinNorm)), hn::Lt(n2, hn::Set(d, 1e30f)));
   if (HWY_LIKELY(hn::AllTrue(d, plain))) {
     invalid = hn::Not(plain);  // all false
@@ -200,6 +211,7 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     const V lo = hn::Set(d, (1.0f - kNormTolerance) * (1.0f - kNormTolerance));
     const V hi = hn::Set(d, (1.0f + kNormTolerance) * (1.0f + kNormTolerance));
     renorm = hn::Or(hn::Lt(n2, lo), hn::Gt(n2, hi));
+    qin = {hn::Mul(q.x, inv_n), hn::Mul(q.y, inv_n), hn::Mul(q.z, inv_n), hn::Mul(q.w, inv_n)};
   } else {
     const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
                              hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
@@ -214,19 +226,18 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     invalid = hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
     renorm = hn::AndNot(invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
     inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
+    qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
+    qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
+    qin.z = hn::IfThenZeroElse(invalid, hn::Mul(q.z, inv_n));
+    qin.w = hn::IfThenElse(invalid, one, hn::Mul(q.w, inv_n));
   }
-  Quat4 qin;  // the normalized input (identity where invalid)
-  qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
-  qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
-  qin.z = hn::IfThenZeroElse(invalid, hn::Mul(q.z, inv_n));
-  qin.w = hn::IfThenElse(invalid, one, hn::Mul(q.w, inv_n));
 
   // 2. Into the constraint frame.
-  Quat4 P{}, C{};
   Quat4 qc = qin;
-  if (cd.any_frames) {
-    P = {p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
-    C = {p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+  const bool frames = p.NeedsFrames(cd);
+  if (frames) {
+    const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
+    const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
     qc = QMul(QMul(Conj(P), qin), C);
   }
   const M flip = hn::Or(hn::Lt(qc.w, zero),
@@ -264,7 +275,7 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   M swing_in = hn::FirstN(d, Lanes(d));  // none: all inside
   V cx = ax2, cy = ay2, cz = az;
   const VI kind = p.I(jt.swing_kind);
-  if (cd.any_polygon) {
+  if (p.NeedsKind(cd, kSwingPolygon)) {
     const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
     const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
     const V pr = hn::Mul(hy, Recip(d, den));
@@ -295,7 +306,7 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     cy = hn::IfThenElse(is_poly, hn::Mul(py, pinv), cy);
     cz = hn::IfThenElse(is_poly, hn::Mul(pz, pinv), cz);
   }
-  if (cd.any_ellipse) {
+  if (p.NeedsKind(cd, kSwingEllipse)) {
     const V hn2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
     const M flat = hn::Eq(hn2, zero);
     const V hinv = hn::Div(one, hn::Sqrt(hn::IfThenElse(flat, one, hn2)));
@@ -404,7 +415,11 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
             hn::Mul(sw, tz2), hn::Mul(sw, tw2)};
     const V rn = RSqrt(d, hn::MulAdd(r.x, r.x, hn::MulAdd(r.y, r.y, hn::MulAdd(r.z, r.z, hn::Mul(r.w, r.w)))));
     r = {hn::Mul(r.x, rn), hn::Mul(r.y, rn), hn::Mul(r.z, rn), hn::Mul(r.w, rn)};
-    if (cd.any_frames) r = QMul(QMul(P, r), Conj(C));
+    if (frames) {
+      const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
+      const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+      r = QMul(QMul(P, r), Conj(C));
+    }
     const V dq = hn::MulAdd(r.x, qin.x, hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
     const V rs = hn::IfThenElseZero(hn::Lt(dq, zero), hn::Set(d, -0.0f));
     res.x = hn::IfThenElse(any_out, hn::Xor(r.x, rs), res.x);
