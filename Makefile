@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test bench format clean
+.PHONY: all deps configure build run test bench format clean image test-image test-manifests
 
 all: build
 
@@ -30,6 +30,21 @@ test: build
 ## The core's benchmark (figures, not a test).
 bench: build
 	$(BUILD)/bench/jointlimits-bench
+
+## The container image (docker/Dockerfile), with docker where an engine answers,
+## podman otherwise: docker/build.sh. IMAGE names it.
+IMAGE ?= jointlimits:latest
+image:
+	@JOINTLIMITS_IMAGE=$(IMAGE) docker/build.sh --jobs $(JOBS)
+
+## Builds the image and tests it in a container from the host's Python client
+## and CLI (docker/test-image.sh); CI runs it after `make test`.
+test-image: deps
+	@JOBS=$(JOBS) JOINTLIMITS_CLI=$(BUILD)/client/cpp/jointlimits docker/test-image.sh
+
+## Validates the Kubernetes manifests in docker/k8s/ (kubeconform, strict).
+test-manifests:
+	@docker/k8s/validate.sh
 
 format:
 	@git ls-files '*.cc' '*.h' | xargs clang-format -i

@@ -195,6 +195,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       const double lo = js.twist->min_deg * kDegToRad;
       const double hi = js.twist->max_deg * kDegToRad;
       t.has_twist.push_back(1.0f);
+      t.min_at_neg180.push_back(js.twist->min_deg <= -180.0 ? 1.0f : 0.0f);
       // At +-180 the half angle is +-90: exactly (+-1, 0), so that the range
       // [-180, 180] admits t = 180 (cos(pi/2) rounds to 6e-17, not 0).
       const bool lo_end = js.twist->min_deg <= -180.0, hi_end = js.twist->max_deg >= 180.0;
@@ -211,6 +212,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       t.tie_to_max.push_back(mid > js.twist->max_deg ? 1.0f : 0.0f);
     } else {
       t.has_twist.push_back(0.0f);
+      t.min_at_neg180.push_back(1.0f);
       // As the range [-180, 180]: half angles -90 and 90 admit every twist.
       t.min_z.push_back(-1), t.min_w.push_back(0), t.max_z.push_back(1),
           t.max_w.push_back(0);
@@ -222,7 +224,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
 
   // Pad every per-joint array so gathers and aligned loads stay in bounds.
   for (auto* v : {&t.px, &t.py, &t.pz, &t.cx, &t.cy, &t.cz, &t.rx, &t.ry,
-                  &t.rz, &t.inv_a2, &t.inv_b2, &t.bin_scale, &t.has_twist,
+                  &t.rz, &t.inv_a2, &t.inv_b2, &t.bin_scale, &t.has_twist, &t.min_at_neg180,
                   &t.min_w, &t.max_w, &t.min_s, &t.max_s, &t.tie_to_max}) {
     PadTo(*v, padded, 0.0f);
   }

@@ -40,7 +40,7 @@ struct JointTable {
   // Twist: 1 when limited; the twist quaternions (z, w) = (sin, cos) of half
   // of each end (unlimited: the ends -180 and 180); (cos, sin) of each end's
   // full angle; 1 when an exact tie between both ends goes to max.
-  AlignedVector<float> has_twist;
+  AlignedVector<float> has_twist, min_at_neg180;
   AlignedVector<float> min_z, min_w, max_z, max_w;
   AlignedVector<float> min_c, min_s, max_c, max_s;
   AlignedVector<float> tie_to_max;

@@ -256,8 +256,11 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   // h <= h_max <=> sin(h_max - h) >= 0; well conditioned even near t = 180.
   const V min_z = p.F(jt.min_z), min_w = p.F(jt.min_w);
   const V max_z = p.F(jt.max_z), max_w = p.F(jt.max_w);
-  const M twist_in = hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
-                             hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero));
+  // t = 180 (t_w = 0) is also -180: inside a range that starts at -180.
+  const M twist_in = hn::Or(
+      hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
+              hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero)),
+      hn::And(hn::Eq(tw, zero), hn::Gt(p.F(jt.min_at_neg180), zero)));
   const M twist_out = hn::AndNot(invalid, hn::Not(twist_in));
 
   // 4. Swing direction a' = (2h, az).

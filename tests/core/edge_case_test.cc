@@ -191,7 +191,12 @@ TEST_P(EdgeCaseTest, TwistAtPlusMinus180TiesToAPlainClamp) {
   }
   // t = 180 is -180, an end of [-180, 0]: on the boundary (either verdict,
   // checked by Run against the reference) and in [-180, 180] always valid.
-  Run(Joint(SwingNone{}, TwistRange{-180, 0}), {{0, 0, 1, 0}, {0, 0, -1, 0}});
+  // Ruled inside: t = 180 is the angle -180, which starts the range.
+  const auto start = Run(Joint(SwingNone{}, TwistRange{-180, 0}),
+                         {{0, 0, 1, 0}, {0, 0, -1, 0}});
+  ASSERT_EQ(start.size(), 2u);
+  EXPECT_EQ(start[0].status, 0);
+  EXPECT_EQ(start[1].status, 0);
   const auto full = Run(Joint(SwingNone{}, TwistRange{-180, 180}),
                         {{0, 0, 1, 0}, {0, 0, -1, 0}});
   ASSERT_EQ(full.size(), 2u);

@@ -1,0 +1,79 @@
+// Test support: a real jointlimits-server child process on a free loopback
+// port with a temporary data directory, and a way to run the CLI.
+#ifndef JOINTLIMITS_CLIENT_TESTS_TEST_SERVER_H_
+#define JOINTLIMITS_CLIENT_TESTS_TEST_SERVER_H_
+
+#include <sys/types.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace jointlimits::client::testing {
+
+/// The repository root, the server and CLI binaries (compile definitions
+/// from CMake; the environment variables JOINTLIMITS_SOURCE_DIR,
+/// JOINTLIMITS_SERVER_BIN and JOINTLIMITS_CLI_BIN override them).
+std::string SourceDir();
+std::string ServerBin();
+std::string CliBin();
+
+/// A fresh temporary directory, removed by the destructor.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string File(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+/// A loopback port nothing listens on right now.
+int FreePort();
+
+class TestServer {
+ public:
+  /// Starts jointlimits-server with --listen 127.0.0.1:PORT --data-dir TMP
+  /// (and --seed-dir examples/ when `seed_examples`) and waits until its
+  /// health check says SERVING.
+  static absl::StatusOr<std::unique_ptr<TestServer>> Start(
+      bool seed_examples = false, std::vector<std::string> extra_args = {});
+  ~TestServer();  // SIGTERM, then SIGKILL after 15 s
+
+  const std::string& address() const { return address_; }
+  const std::string& data_dir() const { return data_dir_; }
+  /// Sends SIGTERM and waits; returns the exit status (or -1).
+  int Stop();
+  std::string Log() const;
+
+ private:
+  TestServer() = default;
+  std::unique_ptr<TempDir> dir_;
+  std::string address_;
+  std::string data_dir_;
+  std::string log_path_;
+  pid_t pid_ = -1;
+};
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs the CLI with `args`, stdin from `stdin_path` ("" for /dev/null).
+CliResult RunCli(const std::vector<std::string>& args,
+                 const std::string& stdin_path = "");
+
+std::string ReadFile(const std::string& path);
+void WriteFile(const std::string& path, const std::string& text);
+
+}  // namespace jointlimits::client::testing
+
+#endif  // JOINTLIMITS_CLIENT_TESTS_TEST_SERVER_H_

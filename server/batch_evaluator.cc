@@ -1,0 +1,76 @@
+#include "server/batch_evaluator.h"
+
+#include <cstdint>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "jointlimits/core/evaluate.h"
+#include "server/convert.h"
+#include "server/names.h"
+
+namespace jointlimits::server {
+
+absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
+                           const v1::FrameBatch& batch,
+                           v1::FrameResult* result) {
+  result->Clear();
+  result->set_seq(batch.seq());
+  if (absl::Status s = CheckLimitSetName(batch.limit_set(), "limit_set");
+      !s.ok()) {
+    return s;
+  }
+  const LimitSetEntry* entry = snapshot.Find(batch.limit_set());
+  if (entry == nullptr) {
+    return absl::NotFoundError(absl::StrCat("limit_set: limit set \"",
+                                            batch.limit_set(), "\" not found"));
+  }
+  absl::StatusOr<Projection> projection = ToProjection(batch.projection());
+  if (!projection.ok()) return projection.status();
+
+  const CompiledLimitSet& set = *entry->compiled;
+  const uint64_t joints = set.joint_count();
+  const uint64_t frames = batch.frame_count();
+  const uint64_t want = frames * joints * 4;  // < 2^32 * 2^8 * 4: no overflow
+  const uint64_t got = static_cast<uint64_t>(batch.rotations_size());
+  if (got != want) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "rotations: got ", got, " floats, want frame_count (", frames,
+        ") x joints (", joints, ") x 4 = ", want, " for limit set \"",
+        entry->name(), "\" version ", entry->version()));
+  }
+
+  const size_t quats = static_cast<size_t>(frames * joints);
+  std::string* status = result->mutable_status();
+  status->resize(quats);
+  EvalOutput out;
+  out.status = reinterpret_cast<uint8_t*>(status->data());
+  if (batch.report_excess()) {
+    result->mutable_swing_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
+    result->mutable_twist_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
+    out.swing_excess_deg = result->mutable_swing_excess_deg()->mutable_data();
+    out.twist_excess_deg = result->mutable_twist_excess_deg()->mutable_data();
+  }
+  if (batch.clamp()) {
+    result->mutable_rotations()->Resize(static_cast<int>(quats * 4), 0.0f);
+    out.clamped = result->mutable_rotations()->mutable_data();
+  }
+  EvalInput in;
+  in.rotations = batch.rotations().data();
+  in.frame_count = static_cast<size_t>(frames);
+  in.projection = *projection;
+  const uint32_t violating = quats == 0 ? 0 : set.Evaluate(in, out);
+  result->set_limit_set_version(entry->version());
+  result->set_violating_frames(violating);
+  return absl::OkStatus();
+}
+
+void SetBatchError(uint64_t seq, const absl::Status& status,
+                   v1::FrameResult* result) {
+  result->Clear();
+  result->set_seq(seq);
+  v1::BatchError* error = result->mutable_error();
+  error->set_code(static_cast<int32_t>(status.code()));
+  error->set_message(std::string(status.message()));
+}
+
+}  // namespace jointlimits::server

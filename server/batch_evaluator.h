@@ -1,0 +1,29 @@
+// Evaluates one FrameBatch against one registry snapshot, for both Evaluate
+// and Stream.
+#ifndef JOINTLIMITS_SERVER_BATCH_EVALUATOR_H_
+#define JOINTLIMITS_SERVER_BATCH_EVALUATOR_H_
+
+#include "absl/status/status.h"
+#include "jointlimits/v1/jointlimits.pb.h"
+#include "server/registry.h"
+
+namespace jointlimits::server {
+
+/// Checks `batch` (set name, projection, rotations length), evaluates it
+/// against the set it names in `snapshot` and fills `result`: seq,
+/// limit_set_version, status bytes and violating_frames always, the excess
+/// arrays when report_excess, the clamped rotations when clamp. `result` is
+/// cleared first; its buffers are reused, so once they have grown a batch
+/// allocates nothing. On error only seq is set and the status says why:
+/// INVALID_ARGUMENT (name, projection, rotations length) or NOT_FOUND.
+absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
+                           const v1::FrameBatch& batch,
+                           v1::FrameResult* result);
+
+/// Sets `result` to the rejection of batch `seq` with `status`.
+void SetBatchError(uint64_t seq, const absl::Status& status,
+                   v1::FrameResult* result);
+
+}  // namespace jointlimits::server
+
+#endif  // JOINTLIMITS_SERVER_BATCH_EVALUATOR_H_

@@ -1,0 +1,148 @@
+#include "server/catalog.h"
+
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "jointlimits/core/compiled_limit_set.h"
+#include "server/convert.h"
+#include "server/log_format.h"
+#include "server/names.h"
+#include "spdlog/spdlog.h"
+
+namespace jointlimits::server {
+
+absl::StatusOr<std::shared_ptr<LimitSetEntry>> CompileEntry(v1::LimitSet set) {
+  if (absl::Status s = CheckLimitSetName(set.name(), "limit_set.name");
+      !s.ok()) {
+    return s;
+  }
+  absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> compiled =
+      CompiledLimitSet::Compile(ToLimitSetSpec(set));
+  if (!compiled.ok()) {
+    // The core's message names the joint, the field and the problem.
+    return absl::InvalidArgumentError(compiled.status().message());
+  }
+  auto entry = std::make_shared<LimitSetEntry>();
+  entry->compiled = *std::move(compiled);
+  entry->proto = std::move(set);
+  return entry;
+}
+
+Catalog::Catalog(Store* store, Registry* registry)
+    : store_(store), registry_(registry) {}
+
+absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
+  absl::MutexLock lock(&write_mu_);
+  LimitSetDirContents contents = store_->LoadAll();
+  if (!contents.readable) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("cannot read the data directory ", store_->dir()));
+  }
+  if (contents.json_files_seen == 0 && !seed_dir.empty() &&
+      !store_->WasSeeded()) {
+    LimitSetDirContents seeds =
+        ReadLimitSetDir(seed_dir, /*name_from_file_name=*/false);
+    size_t seeded = 0;
+    for (LimitSetFile& file : seeds.files) {
+      file.set.set_version(1);
+      if (registry_->Current()->Find(file.set.name()) != nullptr) {
+        spdlog::error(
+            "seed: skipping {}: a set named \"{}\" was already seeded",
+            file.path, file.set.name());
+        continue;
+      }
+      absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
+          CompileEntry(file.set);
+      if (!entry.ok()) {
+        spdlog::error("seed: skipping invalid limit-set file {}: {}", file.path,
+                      entry.status().message());
+        continue;
+      }
+      if (absl::Status s = store_->Write((*entry)->proto); !s.ok()) return s;
+      registry_->Upsert(*std::move(entry));
+      ++seeded;
+      spdlog::info("seed: stored limit set \"{}\" from {}", file.set.name(),
+                   file.path);
+    }
+    // An unreadable seed directory is not a seeding: a later start with a
+    // readable one still seeds.
+    if (seeds.readable) {
+      if (absl::Status s = store_->MarkSeeded(); !s.ok()) return s;
+    }
+    spdlog::info("seed: stored {} limit sets from {}", seeded, seed_dir);
+    return absl::OkStatus();
+  }
+  std::vector<std::shared_ptr<const LimitSetEntry>> loaded;
+  loaded.reserve(contents.files.size());
+  for (LimitSetFile& file : contents.files) {
+    if (file.set.version() == 0) {
+      spdlog::warn("store: {} has no version; serving it as version 1",
+                   file.path);
+      file.set.set_version(1);
+    }
+    absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
+        CompileEntry(std::move(file.set));
+    if (!entry.ok()) {
+      spdlog::error("store: skipping invalid limit-set file {}: {}", file.path,
+                    entry.status().message());
+      continue;
+    }
+    spdlog::debug("store: loaded \"{}\" version {} from {}", (*entry)->name(),
+                  (*entry)->version(), file.path);
+    loaded.push_back(*std::move(entry));
+  }
+  registry_->UpsertAll(std::move(loaded));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::LimitSet> Catalog::Put(const v1::LimitSet& set,
+                                          uint64_t expected_version) {
+  // Validate and compile outside the lock: it is the expensive part.
+  v1::LimitSet stored = set;
+  stored.clear_version();
+  absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
+      CompileEntry(std::move(stored));
+  if (!entry.ok()) return entry.status();
+
+  absl::MutexLock lock(&write_mu_);
+  const LimitSetEntry* current = registry_->Current()->Find(set.name());
+  const uint64_t current_version = current ? current->version() : 0;
+  if (expected_version != 0 && expected_version != current_version) {
+    return absl::FailedPreconditionError(
+        current == nullptr
+            ? absl::StrCat("expected_version: limit set \"", set.name(),
+                           "\" does not exist, expected version ",
+                           expected_version)
+            : absl::StrCat("expected_version: limit set \"", set.name(),
+                           "\" has version ", current_version, ", expected ",
+                           expected_version));
+  }
+  // The entry is not shared yet: give it its version before publishing.
+  (*entry)->proto.set_version(current_version + 1);
+  if (absl::Status s = store_->Write((*entry)->proto); !s.ok()) return s;
+  registry_->Upsert(*entry);
+  return (*entry)->proto;
+}
+
+absl::StatusOr<uint64_t> Catalog::Delete(absl::string_view name,
+                                         uint64_t expected_version) {
+  if (absl::Status s = CheckLimitSetName(name, "name"); !s.ok()) return s;
+  absl::MutexLock lock(&write_mu_);
+  const LimitSetEntry* current = registry_->Current()->Find(name);
+  if (current == nullptr) {
+    return absl::NotFoundError(
+        absl::StrCat("name: limit set \"", name, "\" not found"));
+  }
+  const uint64_t version = current->version();
+  if (expected_version != 0 && expected_version != version) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("expected_version: limit set \"", name, "\" has version ",
+                     version, ", expected ", expected_version));
+  }
+  if (absl::Status s = store_->Remove(name); !s.ok()) return s;
+  registry_->Erase(name);
+  return version;
+}
+
+}  // namespace jointlimits::server

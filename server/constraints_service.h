@@ -1,0 +1,44 @@
+// The Constraints service: Evaluate (one batch) and Stream (a pipelined
+// bidirectional stream of batches).
+#ifndef JOINTLIMITS_SERVER_CONSTRAINTS_SERVICE_H_
+#define JOINTLIMITS_SERVER_CONSTRAINTS_SERVICE_H_
+
+#include <cstddef>
+
+#include "grpcpp/grpcpp.h"
+#include "jointlimits/v1/jointlimits.grpc.pb.h"
+#include "server/registry.h"
+#include "server/serving_state.h"
+#include "server/stream_tracker.h"
+
+namespace jointlimits::server {
+
+/// Evaluation takes no lock held by writers: each batch reads one registry
+/// snapshot and is evaluated wholly against the version of its set in that
+/// snapshot (FrameResult.limit_set_version says which).
+class ConstraintsService final : public v1::Constraints::CallbackService {
+ public:
+  /// Both must outlive the service.
+  ConstraintsService(const Registry* registry, const ServingState* state);
+
+  grpc::ServerUnaryReactor* Evaluate(grpc::CallbackServerContext* context,
+                                     const v1::FrameBatch* request,
+                                     v1::FrameResult* response) override;
+  grpc::ServerBidiReactor<v1::FrameBatch, v1::FrameResult>* Stream(
+      grpc::CallbackServerContext* context) override;
+
+  /// Starts draining: every open stream (and any opened from now on) answers
+  /// the batches it has already read and then ends with UNAVAILABLE.
+  void DrainStreams() { streams_.DrainAll(); }
+  /// Open streams.
+  size_t active_streams() const { return streams_.size(); }
+
+ private:
+  const Registry* registry_;
+  const ServingState* state_;
+  StreamTracker streams_;
+};
+
+}  // namespace jointlimits::server
+
+#endif  // JOINTLIMITS_SERVER_CONSTRAINTS_SERVICE_H_

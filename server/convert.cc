@@ -1,0 +1,64 @@
+#include "server/convert.h"
+
+#include "absl/strings/str_cat.h"
+
+namespace jointlimits::server {
+
+WireQuat ToWireQuat(const v1::Quat& q) {
+  return WireQuat{q.x(), q.y(), q.z(), q.w()};
+}
+
+WireQuat FrameOrIdentity(bool has_frame, const v1::Quat& frame) {
+  return has_frame ? ToWireQuat(frame) : WireQuat{};
+}
+
+LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set) {
+  LimitSetSpec spec;
+  spec.name = set.name();
+  spec.joints.reserve(set.joints_size());
+  for (const v1::JointLimit& in : set.joints()) {
+    JointLimitSpec& out = spec.joints.emplace_back();
+    out.joint = in.joint();
+    out.parent_frame =
+        FrameOrIdentity(in.has_parent_frame(), in.parent_frame());
+    out.child_frame = FrameOrIdentity(in.has_child_frame(), in.child_frame());
+    switch (in.swing_case()) {
+      case v1::JointLimit::kPolygon: {
+        SwingPolygon polygon;
+        polygon.vertices.reserve(in.polygon().vertices_size());
+        for (const v1::KeyOrientation& v : in.polygon().vertices()) {
+          polygon.vertices.push_back(
+              KeyOrientation{v.polar_deg(), v.azimuth_deg()});
+        }
+        out.swing = std::move(polygon);
+        break;
+      }
+      case v1::JointLimit::kEllipse:
+        out.swing = SwingEllipse{in.ellipse().half_angle_x_deg(),
+                                 in.ellipse().half_angle_y_deg()};
+        break;
+      case v1::JointLimit::SWING_NOT_SET:
+        out.swing = SwingNone{};
+        break;
+    }
+    if (in.has_twist()) {
+      out.twist = TwistRange{in.twist().min_deg(), in.twist().max_deg()};
+    }
+  }
+  return spec;
+}
+
+absl::StatusOr<Projection> ToProjection(int projection) {
+  switch (projection) {
+    case v1::PROJECTION_RADIAL:
+      return Projection::kRadial;
+    case v1::PROJECTION_NEAREST:
+      return Projection::kNearest;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "projection: unknown value ", projection,
+          " (want PROJECTION_RADIAL = 0 or PROJECTION_NEAREST = 1)"));
+  }
+}
+
+}  // namespace jointlimits::server

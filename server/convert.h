@@ -1,0 +1,30 @@
+// The one place where wire messages become core types.
+#ifndef JOINTLIMITS_SERVER_CONVERT_H_
+#define JOINTLIMITS_SERVER_CONVERT_H_
+
+#include "absl/status/statusor.h"
+#include "jointlimits/core/evaluate.h"
+#include "jointlimits/core/limit_spec.h"
+#include "jointlimits/v1/jointlimits.pb.h"
+
+namespace jointlimits::server {
+
+/// The single wire-order quaternion helper: proto Quat (x, y, z, w) to core
+/// WireQuat, same order, scalar last.
+WireQuat ToWireQuat(const v1::Quat& q);
+
+/// A JointLimit's frame field: unset means the identity.
+WireQuat FrameOrIdentity(bool has_frame, const v1::Quat& frame);
+
+/// Converts a LimitSet to the core's spec, field by field, without validating
+/// anything (CompiledLimitSet::Compile does): an unset frame is the identity,
+/// an unset swing is unlimited, an unset twist is unlimited.
+LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set);
+
+/// The core's projection for a wire value; INVALID_ARGUMENT naming the field
+/// `projection` for a value the enum does not define.
+absl::StatusOr<Projection> ToProjection(int projection);
+
+}  // namespace jointlimits::server
+
+#endif  // JOINTLIMITS_SERVER_CONVERT_H_

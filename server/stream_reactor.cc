@@ -1,0 +1,212 @@
+#include "server/stream_reactor.h"
+
+#include <utility>
+
+#include "server/batch_evaluator.h"
+#include "server/call_log.h"
+#include "server/log_format.h"
+#include "spdlog/spdlog.h"
+
+namespace jointlimits::server {
+namespace {
+
+/// Buffers that grew past this many elements are freed after use rather
+/// than kept for the next batch.
+constexpr int kMaxRetainedElements = 4 << 20;
+
+bool IsHuge(const v1::FrameResult& r) {
+  return r.rotations().Capacity() > kMaxRetainedElements ||
+         r.swing_excess_deg().Capacity() > kMaxRetainedElements ||
+         r.twist_excess_deg().Capacity() > kMaxRetainedElements ||
+         r.status().capacity() > static_cast<size_t>(kMaxRetainedElements);
+}
+
+}  // namespace
+
+StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
+                                    const Registry* registry,
+                                    const ServingState* state,
+                                    StreamTracker* tracker) {
+  std::shared_ptr<StreamReactor> stream(
+      new StreamReactor(context, registry, tracker));
+  stream->self_ = stream;
+  const bool draining = tracker->Add(stream);
+  std::optional<grpc::Status> finish;
+  {
+    absl::MutexLock lock(&stream->mu_);
+    if (!state->loaded()) {
+      stream->finished_ = true;
+      finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                            "the server is starting (loading its store)");
+    } else if (draining) {
+      stream->finished_ = true;
+      finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                            "the server is shutting down");
+    } else {
+      stream->MaybeStartReadLocked();
+    }
+  }
+  StreamReactor* raw = stream.get();
+  raw->FinishWith(std::move(finish));
+  return raw;
+}
+
+StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
+                             const Registry* registry, StreamTracker* tracker)
+    : peer_(context->peer()), tracker_(tracker), cache_(registry) {
+  absl::MutexLock lock(&mu_);
+  for (size_t i = 0; i < kPipelineDepth; ++i) {
+    free_.push_back(std::make_unique<v1::FrameResult>());
+  }
+}
+
+void StreamReactor::Drain() {
+  std::optional<grpc::Status> finish;
+  {
+    absl::MutexLock lock(&mu_);
+    draining_ = true;
+    finish = MaybeFinishLocked();
+  }
+  FinishWith(std::move(finish));
+}
+
+void StreamReactor::OnReadDone(bool ok) {
+  std::unique_ptr<v1::FrameResult> result;
+  std::optional<grpc::Status> finish;
+  {
+    absl::MutexLock lock(&mu_);
+    reading_ = false;
+    if (!ok) reads_done_ = true;
+    if (!ok || finished_ || broken_) {
+      finish = MaybeFinishLocked();
+    } else {
+      evaluating_ = true;
+      result = std::move(free_.back());  // a read starts only with one free
+      free_.pop_back();
+    }
+  }
+  if (result == nullptr) {
+    FinishWith(std::move(finish));
+    return;
+  }
+
+  // One snapshot for the whole batch: it is evaluated against one version.
+  const absl::Status status =
+      EvaluateBatch(cache_.Get(), request_, result.get());
+  if (!status.ok()) {
+    SetBatchError(request_.seq(), status, result.get());
+    LogRejectedBatch(peer_, request_.limit_set(), request_.seq(), status);
+  }
+
+  {
+    absl::MutexLock lock(&mu_);
+    if (last_set_ != request_.limit_set()) last_set_ = request_.limit_set();
+    if (request_.rotations().Capacity() > kMaxRetainedElements) {
+      v1::FrameBatch().Swap(&request_);
+    }
+    evaluating_ = false;
+    ++batches_;
+    if (!status.ok()) ++rejected_;
+    to_write_.push_back(std::move(result));
+    MaybeStartWriteLocked();
+    MaybeStartReadLocked();
+    finish = MaybeFinishLocked();
+  }
+  FinishWith(std::move(finish));
+}
+
+void StreamReactor::OnWriteDone(bool ok) {
+  std::optional<grpc::Status> finish;
+  {
+    absl::MutexLock lock(&mu_);
+    writing_ = false;
+    Recycle(std::move(in_write_));
+    if (!ok) broken_ = true;
+    MaybeStartWriteLocked();
+    MaybeStartReadLocked();
+    finish = MaybeFinishLocked();
+  }
+  FinishWith(std::move(finish));
+}
+
+void StreamReactor::OnCancel() {
+  std::optional<grpc::Status> finish;
+  {
+    absl::MutexLock lock(&mu_);
+    broken_ = true;
+    finish = MaybeFinishLocked();
+  }
+  FinishWith(std::move(finish));
+}
+
+void StreamReactor::OnDone() {
+  tracker_->Remove(this);
+  {
+    absl::MutexLock lock(&mu_);
+    spdlog::debug("stream done: method={} peer={} batches={} rejected={}",
+                  kStreamMethod, peer_, batches_, rejected_);
+  }
+  // The last reference may be this one: nothing may touch *this afterwards.
+  std::shared_ptr<StreamReactor> self = std::move(self_);
+}
+
+void StreamReactor::MaybeStartReadLocked() {
+  if (reading_ || evaluating_ || reads_done_ || draining_ || broken_ ||
+      finished_ || free_.empty()) {
+    return;
+  }
+  reading_ = true;
+  StartRead(&request_);
+}
+
+void StreamReactor::MaybeStartWriteLocked() {
+  if (writing_ || to_write_.empty() || broken_ || finished_) return;
+  in_write_ = std::move(to_write_.front());
+  to_write_.pop_front();
+  writing_ = true;
+  StartWrite(in_write_.get());
+}
+
+std::optional<grpc::Status> StreamReactor::MaybeFinishLocked() {
+  if (finished_ || writing_ || evaluating_) return std::nullopt;
+  if (broken_) {
+    finished_ = true;
+    return grpc::Status(grpc::StatusCode::CANCELLED,
+                        "the stream was cancelled or its peer went away");
+  }
+  if (!to_write_.empty()) return std::nullopt;
+  if (reads_done_ && !reading_) {
+    finished_ = true;
+    return grpc::Status::OK;
+  }
+  if (draining_) {
+    // A read may still be outstanding; it fails once the call is finished.
+    finished_ = true;
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                        "the server is shutting down");
+  }
+  return std::nullopt;
+}
+
+void StreamReactor::FinishWith(std::optional<grpc::Status> status) {
+  if (!status.has_value()) return;
+  if (!status->ok()) {
+    std::string set;
+    {
+      absl::MutexLock lock(&mu_);
+      set = last_set_;
+    }
+    LogCall(peer_, kStreamMethod, set,
+            absl::Status(static_cast<absl::StatusCode>(status->error_code()),
+                         status->error_message()));
+  }
+  Finish(*std::move(status));
+}
+
+void StreamReactor::Recycle(std::unique_ptr<v1::FrameResult> result) {
+  if (result == nullptr) return;
+  if (IsHuge(*result)) v1::FrameResult().Swap(result.get());
+  free_.push_back(std::move(result));
+}
+
+}  // namespace jointlimits::server

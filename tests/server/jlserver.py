@@ -1,0 +1,399 @@
+"""Helpers for the jointlimits-server integration tests.
+
+Generates the Python stubs (protoc + grpc_python_plugin) into a temporary
+directory at import time, starts real server processes on free loopback
+ports, builds limit sets and batches, and holds a small double-precision
+reference of the core's swing-twist conventions for spot checks.
+
+Environment (set by ctest, see CMakeLists.txt):
+  JOINTLIMITS_SERVER_BIN           path of jointlimits-server (required)
+  JOINTLIMITS_SOURCE_DIR           the repository root (default: ../..)
+  JOINTLIMITS_PROTOC               protoc (default: protoc on PATH)
+  JOINTLIMITS_GRPC_PYTHON_PLUGIN   grpc_python_plugin
+"""
+
+import atexit
+import math
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+# A Python channel with no call in progress reads its socket only on the
+# backup poller (every 5 s by default), so it would acknowledge a draining
+# server's GOAWAY ping late and hold up the server's shutdown. Poll often.
+os.environ.setdefault("GRPC_CLIENT_CHANNEL_BACKUP_POLL_INTERVAL_MS", "50")
+
+import grpc  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+SOURCE_DIR = Path(os.environ.get("JOINTLIMITS_SOURCE_DIR", HERE.parents[1]))
+SERVER_BIN = os.environ.get("JOINTLIMITS_SERVER_BIN", "")
+PROTOC = os.environ.get("JOINTLIMITS_PROTOC") or shutil.which("protoc") or "protoc"
+GRPC_PYTHON_PLUGIN = (os.environ.get("JOINTLIMITS_GRPC_PYTHON_PLUGIN")
+                      or shutil.which("grpc_python_plugin")
+                      or "/usr/bin/grpc_python_plugin")
+EXAMPLES_DIR = SOURCE_DIR / "examples"
+
+
+def _generate_stubs():
+    out = Path(tempfile.mkdtemp(prefix="jointlimits-stubs-"))
+    atexit.register(shutil.rmtree, out, True)
+    proto_root = SOURCE_DIR / "proto"
+    test_root = HERE / "protos"
+    cmd = [
+        PROTOC, f"-I{proto_root}", f"-I{test_root}",
+        f"--python_out={out}", f"--grpc_out={out}",
+        f"--plugin=protoc-gen-grpc={GRPC_PYTHON_PLUGIN}",
+        "jointlimits/v1/jointlimits.proto",
+        "testing_protos/health.proto",
+        "testing_protos/reflection.proto",
+    ]
+    subprocess.run(cmd, check=True, cwd=str(out))
+    sys.path.insert(0, str(out))
+
+
+_generate_stubs()
+
+from google.protobuf import json_format  # noqa: E402
+from jointlimits.v1 import jointlimits_pb2 as pb  # noqa: E402
+from jointlimits.v1 import jointlimits_pb2_grpc as pb_grpc  # noqa: E402
+from testing_protos import health_pb2  # noqa: E402
+from testing_protos import health_pb2_grpc  # noqa: E402
+from testing_protos import reflection_pb2  # noqa: E402
+from testing_protos import reflection_pb2_grpc  # noqa: E402
+
+SERVING = health_pb2.HealthCheckResponse.SERVING
+NOT_SERVING = health_pb2.HealthCheckResponse.NOT_SERVING
+
+# Status byte bits, as in core/include/jointlimits/core/evaluate.h.
+SWING_OUTSIDE = 1
+TWIST_OUTSIDE = 2
+RENORMALIZED = 4
+INVALID_INPUT = 8
+
+CHANNEL_OPTIONS = [
+    ("grpc.max_receive_message_length", 256 << 20),
+    ("grpc.max_send_message_length", 256 << 20),
+    # Never share a subchannel (and its reconnect backoff) between channels.
+    ("grpc.use_local_subchannel_pool", 1),
+]
+
+
+def free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ServerProcess:
+    """A jointlimits-server child process on a free loopback port."""
+
+    def __init__(self, data_dir, seed_dir=None, args=(), env=None,
+                 log_path=None, use_flags=True):
+        self.data_dir = Path(data_dir)
+        self.seed_dir = seed_dir
+        self.args = list(args)
+        self.env = env
+        self.use_flags = use_flags
+        self.log_path = Path(log_path or (self.data_dir.parent /
+                                          f"{self.data_dir.name}-server.log"))
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self.proc = None
+        self.address = None
+        self._channel = None
+
+    # -- life cycle ---------------------------------------------------------
+
+    def command(self):
+        cmd = [SERVER_BIN]
+        if self.use_flags:
+            cmd += ["--listen", self.address, "--data-dir", str(self.data_dir),
+                    "--log-level", "debug"]
+            if self.seed_dir is not None:
+                cmd += ["--seed-dir", str(self.seed_dir)]
+        return cmd + self.args
+
+    def start(self, timeout=20.0, expect_serving=True):
+        assert SERVER_BIN, "JOINTLIMITS_SERVER_BIN is not set"
+        for _ in range(5):
+            self.address = f"127.0.0.1:{free_port()}"
+            env = dict(os.environ if self.env is None else self.env)
+            if not self.use_flags:
+                env.setdefault("JOINTLIMITS_LISTEN", self.address)
+                self.address = env["JOINTLIMITS_LISTEN"]
+            with open(self.log_path, "ab") as log:
+                self.proc = subprocess.Popen(self.command(), stdout=log,
+                                             stderr=subprocess.STDOUT, env=env)
+            if not expect_serving:
+                return self
+            if self.wait_serving(timeout):
+                return self
+            if self.proc.poll() is not None and "cannot listen" in self.log():
+                continue  # lost a race for the port: try another
+            raise RuntimeError(
+                f"server did not become SERVING (exit {self.proc.poll()}):\n"
+                + self.log())
+        raise RuntimeError("no free port found\n" + self.log())
+
+    def health_status(self, service="", timeout=2.0):
+        """The health status on a fresh channel (no reconnect backoff), or
+        None when the server does not answer."""
+        with grpc.insecure_channel(self.address,
+                                   options=CHANNEL_OPTIONS) as channel:
+            try:
+                return health_pb2_grpc.HealthStub(channel).Check(
+                    health_pb2.HealthCheckRequest(service=service),
+                    timeout=timeout).status
+            except grpc.RpcError:
+                return None
+
+    def wait_serving(self, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        host, port = self.address.rsplit(":", 1)
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                return False
+            try:
+                socket.create_connection((host, int(port)), timeout=1).close()
+            except OSError:
+                time.sleep(0.01)
+                continue
+            if self.health_status() == SERVING:
+                return True
+            time.sleep(0.01)
+        return False
+
+    def stop(self, sig=signal.SIGTERM, timeout=20.0):
+        """Sends `sig` and waits; returns the exit code."""
+        self.close_channel()
+        if self.proc is None or self.proc.poll() is not None:
+            return None if self.proc is None else self.proc.returncode
+        self.proc.send_signal(sig)
+        try:
+            return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            raise
+
+    def kill(self):
+        self.close_channel()
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+    def __enter__(self):
+        return self.start() if self.proc is None else self
+
+    def __exit__(self, *exc):
+        self.kill()
+
+    def log(self):
+        try:
+            return self.log_path.read_text(errors="replace")
+        except FileNotFoundError:
+            return ""
+
+    # -- clients ------------------------------------------------------------
+
+    def channel(self):
+        if self._channel is None:
+            self._channel = grpc.insecure_channel(self.address,
+                                                  options=CHANNEL_OPTIONS)
+        return self._channel
+
+    def close_channel(self):
+        if self._channel is not None:
+            self._channel.close()
+            self._channel = None
+
+    def limit_sets(self):
+        return pb_grpc.LimitSetsStub(self.channel())
+
+    def constraints(self):
+        return pb_grpc.ConstraintsStub(self.channel())
+
+    def health(self):
+        return health_pb2_grpc.HealthStub(self.channel())
+
+
+# -- limit sets ---------------------------------------------------------------
+
+def quat_msg(q):
+    return pb.Quat(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
+
+
+def ellipse_joint(name, ax, ay, twist=None, parent=None, child=None):
+    j = pb.JointLimit(joint=name)
+    j.ellipse.half_angle_x_deg = ax
+    j.ellipse.half_angle_y_deg = ay
+    _finish_joint(j, twist, parent, child)
+    return j
+
+
+def polygon_joint(name, vertices, twist=None, parent=None, child=None):
+    """vertices: [(polar_deg, azimuth_deg), ...], counter-clockwise."""
+    j = pb.JointLimit(joint=name)
+    for polar, azimuth in vertices:
+        j.polygon.vertices.add(polar_deg=polar, azimuth_deg=azimuth)
+    _finish_joint(j, twist, parent, child)
+    return j
+
+
+def free_joint(name, twist=None):
+    j = pb.JointLimit(joint=name)
+    _finish_joint(j, twist, None, None)
+    return j
+
+
+def _finish_joint(j, twist, parent, child):
+    if twist is not None:
+        j.twist.min_deg, j.twist.max_deg = twist
+    if parent is not None:
+        j.parent_frame.CopyFrom(quat_msg(parent))
+    if child is not None:
+        j.child_frame.CopyFrom(quat_msg(child))
+
+
+def limit_set(name, joints):
+    s = pb.LimitSet(name=name)
+    s.joints.extend(joints)
+    return s
+
+
+def simple_set(name, half_angle=30.0, twist=(-45.0, 45.0), joints=1):
+    return limit_set(name, [ellipse_joint(f"j{i}", half_angle, half_angle,
+                                          twist) for i in range(joints)])
+
+
+def load_example(name="human_skeleton"):
+    text = (EXAMPLES_DIR / f"{name}.json").read_text()
+    return json_format.Parse(text, pb.LimitSet())
+
+
+def read_set_file(path):
+    return json_format.Parse(Path(path).read_text(), pb.LimitSet())
+
+
+def put(server, s, expected_version=0, timeout=10):
+    return server.limit_sets().PutLimitSet(
+        pb.PutLimitSetRequest(limit_set=s, expected_version=expected_version),
+        timeout=timeout)
+
+
+def rpc_code(fn, *args, **kwargs):
+    """Calls fn; returns (grpc.StatusCode, details) of the error it raises."""
+    try:
+        fn(*args, **kwargs)
+    except grpc.RpcError as e:
+        return e.code(), e.details()
+    raise AssertionError(f"{fn} did not fail")
+
+
+# -- batches ------------------------------------------------------------------
+
+def batch(seq, set_name, rotations, frame_count=None, clamp=False,
+          report_excess=False, projection=pb.PROJECTION_RADIAL):
+    """rotations: array of shape (frames, joints, 4), (x, y, z, w)."""
+    r = np.asarray(rotations, dtype=np.float32)
+    if frame_count is None:
+        frame_count = r.shape[0] if r.ndim == 3 else 0
+    b = pb.FrameBatch(seq=seq, limit_set=set_name, frame_count=frame_count,
+                      clamp=clamp, report_excess=report_excess,
+                      projection=projection)
+    b.rotations.extend(r.ravel().tolist())
+    return b
+
+
+def status_bytes(result):
+    return np.frombuffer(result.status, dtype=np.uint8)
+
+
+# -- a plain double-precision reference of the conventions (issue 2) ----------
+
+IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def qmul(a, b):
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([
+        aw * bx + bw * ax + ay * bz - az * by,
+        aw * by + bw * ay + az * bx - ax * bz,
+        aw * bz + bw * az + ax * by - ay * bx,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ])
+
+
+def qconj(q):
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def axis_angle(axis, deg):
+    axis = np.asarray(axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    h = math.radians(deg) / 2
+    return np.array([*(axis * math.sin(h)), math.cos(h)])
+
+
+def swing_twist_quat(alpha_deg, psi_deg, twist_deg=0.0):
+    """q_c = swing * twist: +z swung by psi toward azimuth alpha, after a
+    twist about +z."""
+    a = math.radians(alpha_deg)
+    swing = axis_angle([-math.sin(a), math.cos(a), 0.0], psi_deg)
+    return qmul(swing, axis_angle([0, 0, 1], twist_deg))
+
+
+def decompose(q):
+    """(psi, alpha, t) in degrees of a quaternion in the constraint frame."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    n = math.hypot(q[2], q[3])
+    twist = np.array([0, 0, q[2] / n, q[3] / n]) if n > 1e-12 else IDENTITY
+    swing = qmul(q, qconj(twist))
+    x, y, z, w = swing
+    ax, ay = 2 * (x * z + w * y), 2 * (y * z - w * x)
+    az = 1 - 2 * (x * x + y * y)
+    psi = math.degrees(math.acos(max(-1.0, min(1.0, az))))
+    alpha = math.degrees(math.atan2(ay, ax))
+    t = math.degrees(2 * math.atan2(twist[2], twist[3]))
+    if t <= -180:
+        t += 360
+    return psi, alpha, t
+
+
+def polygon_f(vertices, alpha_deg):
+    """f(alpha) of a star-shaped polygon [(polar, azimuth), ...]."""
+    def vec(polar, az):
+        p, a = math.radians(polar), math.radians(az)
+        return np.array([math.sin(p) * math.cos(a), math.sin(p) * math.sin(a),
+                         math.cos(p)])
+    n = len(vertices)
+    for i in range(n):
+        a0 = vertices[i][1]
+        a1 = vertices[(i + 1) % n][1]
+        gap = (a1 - a0) % 360
+        d = (alpha_deg - a0) % 360
+        if d <= gap:
+            nrm = np.cross(vec(*vertices[i]), vec(*vertices[(i + 1) % n]))
+            a = math.radians(alpha_deg)
+            m_dot_n = math.cos(a) * nrm[0] + math.sin(a) * nrm[1]
+            if nrm[2] > 0:
+                psi = math.atan2(nrm[2], -m_dot_n)
+            else:
+                psi = math.atan2(-nrm[2], m_dot_n)
+            return math.degrees(psi)
+    raise ValueError("azimuth not covered")
+
+
+def joint_vertices(joint):
+    return [(v.polar_deg, v.azimuth_deg) for v in joint.polygon.vertices]

@@ -1,0 +1,289 @@
+// Unit tests of jointlimits_server_lib: names, conversion, the registry, the
+// store, the catalog and the batch evaluator, without gRPC.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "gtest/gtest.h"
+#include "jointlimits/core/evaluate.h"
+#include "server/batch_evaluator.h"
+#include "server/catalog.h"
+#include "server/convert.h"
+#include "server/names.h"
+#include "server/registry.h"
+#include "server/store.h"
+
+namespace jointlimits::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+v1::LimitSet EllipseSet(const std::string& name, double half_angle,
+                        int joints = 1) {
+  v1::LimitSet set;
+  set.set_name(name);
+  for (int i = 0; i < joints; ++i) {
+    v1::JointLimit* j = set.add_joints();
+    j->set_joint(absl::StrCat("j", i));
+    j->mutable_ellipse()->set_half_angle_x_deg(half_angle);
+    j->mutable_ellipse()->set_half_angle_y_deg(half_angle);
+  }
+  return set;
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern =
+        (fs::temp_directory_path() / "jointlimits-test-XXXXXX").string();
+    path_ = ::mkdtemp(pattern.data());
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+TEST(NamesTest, AcceptsThePattern) {
+  for (const char* name : {"a", "Z9", "a-b_c.d", "a..b", "x-"}) {
+    EXPECT_TRUE(IsValidLimitSetName(name)) << name;
+  }
+  EXPECT_TRUE(IsValidLimitSetName(std::string(128, 'x')));
+}
+
+TEST(NamesTest, RejectsEverythingElse) {
+  for (const char* name : {"", ".", "..", "../x", ".hidden", "a/b", "-a", "_a",
+                           "a b", "a\\b", "caf\xc3\xa9", "a:b"}) {
+    EXPECT_FALSE(IsValidLimitSetName(name)) << name;
+    absl::Status s = CheckLimitSetName(name, "name");
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(s.message().find("name"), absl::string_view::npos);
+  }
+  EXPECT_FALSE(IsValidLimitSetName(std::string(129, 'x')));
+  EXPECT_FALSE(IsValidLimitSetName(std::string("a\0b", 3)));
+}
+
+TEST(ConvertTest, QuaternionsKeepWireOrder) {
+  v1::Quat q;
+  q.set_x(1);
+  q.set_y(2);
+  q.set_z(3);
+  q.set_w(4);
+  WireQuat w = ToWireQuat(q);
+  EXPECT_EQ(w.x, 1);
+  EXPECT_EQ(w.y, 2);
+  EXPECT_EQ(w.z, 3);
+  EXPECT_EQ(w.w, 4);
+}
+
+TEST(ConvertTest, FieldByField) {
+  v1::LimitSet set;
+  set.set_name("s");
+  v1::JointLimit* a = set.add_joints();
+  a->set_joint("a");  // nothing set: identity frames, no limits
+  v1::JointLimit* b = set.add_joints();
+  b->set_joint("b");
+  b->mutable_parent_frame()->set_x(0.6f);
+  b->mutable_parent_frame()->set_w(0.8f);
+  for (auto [polar, azimuth] :
+       {std::pair{10.0, 0.0}, {20.0, 120.0}, {30.0, 240.0}}) {
+    v1::KeyOrientation* v = b->mutable_polygon()->add_vertices();
+    v->set_polar_deg(polar);
+    v->set_azimuth_deg(azimuth);
+  }
+  b->mutable_twist()->set_min_deg(-5);
+  b->mutable_twist()->set_max_deg(15);
+  v1::JointLimit* c = set.add_joints();
+  c->set_joint("c");
+  c->mutable_ellipse()->set_half_angle_x_deg(11);
+  c->mutable_ellipse()->set_half_angle_y_deg(22);
+
+  LimitSetSpec spec = ToLimitSetSpec(set);
+  ASSERT_EQ(spec.joints.size(), 3u);
+  EXPECT_EQ(spec.name, "s");
+  const JointLimitSpec& sa = spec.joints[0];
+  EXPECT_EQ(sa.parent_frame.w, 1.0f);
+  EXPECT_EQ(sa.child_frame.w, 1.0f);
+  EXPECT_EQ(sa.parent_frame.x, 0.0f);
+  EXPECT_TRUE(std::holds_alternative<SwingNone>(sa.swing));
+  EXPECT_FALSE(sa.twist.has_value());
+  const JointLimitSpec& sb = spec.joints[1];
+  EXPECT_EQ(sb.parent_frame.x, 0.6f);
+  EXPECT_EQ(sb.parent_frame.w, 0.8f);
+  EXPECT_EQ(sb.child_frame.w, 1.0f);
+  ASSERT_TRUE(std::holds_alternative<SwingPolygon>(sb.swing));
+  const auto& vertices = std::get<SwingPolygon>(sb.swing).vertices;
+  ASSERT_EQ(vertices.size(), 3u);
+  EXPECT_EQ(vertices[2].polar_deg, 30);
+  EXPECT_EQ(vertices[2].azimuth_deg, 240);
+  ASSERT_TRUE(sb.twist.has_value());
+  EXPECT_EQ(sb.twist->min_deg, -5);
+  EXPECT_EQ(sb.twist->max_deg, 15);
+  ASSERT_TRUE(std::holds_alternative<SwingEllipse>(spec.joints[2].swing));
+  EXPECT_EQ(std::get<SwingEllipse>(spec.joints[2].swing).half_angle_y_deg, 22);
+}
+
+TEST(ConvertTest, Projection) {
+  EXPECT_EQ(*ToProjection(v1::PROJECTION_RADIAL), Projection::kRadial);
+  EXPECT_EQ(*ToProjection(v1::PROJECTION_NEAREST), Projection::kNearest);
+  EXPECT_EQ(ToProjection(5).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(RegistryTest, SnapshotsAreImmutable) {
+  Registry registry;
+  auto empty = registry.Current();
+  auto entry = CompileEntry(EllipseSet("a", 30));
+  ASSERT_TRUE(entry.ok()) << entry.status();
+  registry.Upsert(*entry);
+  auto one = registry.Current();
+  EXPECT_EQ(empty->Find("a"), nullptr);
+  ASSERT_NE(one->Find("a"), nullptr);
+  EXPECT_GT(one->generation, empty->generation);
+  registry.Erase("a");
+  EXPECT_NE(one->Find("a"), nullptr);
+  EXPECT_EQ(registry.Current()->Find("a"), nullptr);
+}
+
+TEST(RegistryTest, CacheFollowsGeneration) {
+  Registry registry;
+  SnapshotCache cache(&registry);
+  EXPECT_EQ(cache.Get().Find("a"), nullptr);
+  registry.Upsert(*CompileEntry(EllipseSet("a", 30)));
+  EXPECT_NE(cache.Get().Find("a"), nullptr);
+  const RegistrySnapshot* same = &cache.Get();
+  EXPECT_EQ(&cache.Get(), same);  // no reload without a change
+}
+
+TEST(StoreTest, WriteLoadRemove) {
+  TempDir dir;
+  auto store = Store::Open(dir.path().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  v1::LimitSet set = EllipseSet("arm", 25, 2);
+  set.set_version(3);
+  ASSERT_TRUE((*store)->Write(set).ok());
+  EXPECT_TRUE(fs::exists(dir.path() / "arm.json"));
+
+  // A damaged file and a leftover temporary file.
+  std::ofstream(dir.path() / "bad.json") << "{nope";
+  std::ofstream(dir.path() / ".arm.json.tmp-1-1") << "{";
+  LimitSetDirContents contents = (*store)->LoadAll();
+  ASSERT_EQ(contents.files.size(), 1u);
+  EXPECT_EQ(contents.files[0].set.SerializeAsString(), set.SerializeAsString());
+  EXPECT_EQ(contents.damaged, 1u);
+  EXPECT_EQ(contents.json_files_seen, 2u);
+  EXPECT_TRUE(fs::exists(dir.path() / "bad.json"));
+  EXPECT_FALSE(fs::exists(dir.path() / ".arm.json.tmp-1-1"));
+
+  ASSERT_TRUE((*store)->Remove("arm").ok());
+  EXPECT_FALSE(fs::exists(dir.path() / "arm.json"));
+  EXPECT_FALSE((*store)->Write(EllipseSet("../x", 10)).ok());
+}
+
+TEST(StoreTest, OneServerPerDirectory) {
+  TempDir dir;
+  auto first = Store::Open(dir.path().string());
+  ASSERT_TRUE(first.ok());
+  auto second = Store::Open(dir.path().string());
+  EXPECT_EQ(second.status().code(), absl::StatusCode::kFailedPrecondition);
+  first->reset();
+  EXPECT_TRUE(Store::Open(dir.path().string()).ok());
+}
+
+TEST(CatalogTest, VersionsAndCompareAndSwap) {
+  TempDir dir;
+  auto store = Store::Open(dir.path().string());
+  ASSERT_TRUE(store.ok());
+  Registry registry;
+  Catalog catalog(store->get(), &registry);
+  ASSERT_TRUE(catalog.LoadAtStartup("").ok());
+
+  auto v1 = catalog.Put(EllipseSet("s", 30), 0);
+  ASSERT_TRUE(v1.ok()) << v1.status();
+  EXPECT_EQ(v1->version(), 1u);
+  EXPECT_EQ(catalog.Put(EllipseSet("s", 31), 1)->version(), 2u);
+  EXPECT_EQ(catalog.Put(EllipseSet("s", 32), 1).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(registry.Current()->Find("s")->version(), 2u);
+  EXPECT_EQ(catalog.Put(EllipseSet("s", 0), 0).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(catalog.Delete("s", 1).status().code(),
+            absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(*catalog.Delete("s", 2), 2u);
+  EXPECT_EQ(catalog.Delete("s", 0).status().code(),
+            absl::StatusCode::kNotFound);
+
+  // A second catalog on the same directory loads what the first stored.
+  ASSERT_TRUE(catalog.Put(EllipseSet("t", 30), 0).ok());
+  ASSERT_TRUE(catalog.Put(EllipseSet("t", 35), 0).ok());
+  store->reset();
+  auto reopened = Store::Open(dir.path().string());
+  ASSERT_TRUE(reopened.ok());
+  Registry registry2;
+  Catalog catalog2(reopened->get(), &registry2);
+  ASSERT_TRUE(catalog2.LoadAtStartup("").ok());
+  ASSERT_NE(registry2.Current()->Find("t"), nullptr);
+  EXPECT_EQ(registry2.Current()->Find("t")->version(), 2u);
+  EXPECT_EQ(registry2.Current()->sets.size(), 1u);
+}
+
+TEST(BatchEvaluatorTest, ResultsAndErrors) {
+  Registry registry;
+  registry.Upsert(*CompileEntry(EllipseSet("s", 30, 2)));
+  auto snapshot = registry.Current();
+
+  v1::FrameBatch batch;
+  batch.set_seq(9);
+  batch.set_limit_set("s");
+  batch.set_frame_count(1);
+  for (float f : {0.f, 0.f, 0.f, 1.f, 0.7071068f, 0.f, 0.f, 0.7071068f}) {
+    batch.add_rotations(f);
+  }
+  v1::FrameResult result;
+  ASSERT_TRUE(EvaluateBatch(*snapshot, batch, &result).ok());
+  EXPECT_EQ(result.seq(), 9u);
+  EXPECT_EQ(result.limit_set_version(), 0u);  // not stored: version 0
+  ASSERT_EQ(result.status().size(), 2u);
+  EXPECT_EQ(result.status()[0], 0);
+  EXPECT_EQ(result.status()[1], kStatusSwingOutside);
+  EXPECT_EQ(result.violating_frames(), 1u);
+  EXPECT_EQ(result.rotations_size(), 0);
+  EXPECT_EQ(result.swing_excess_deg_size(), 0);
+
+  batch.set_clamp(true);
+  batch.set_report_excess(true);
+  ASSERT_TRUE(EvaluateBatch(*snapshot, batch, &result).ok());
+  EXPECT_EQ(result.rotations_size(), 8);
+  EXPECT_NEAR(result.swing_excess_deg(1), 60.0f, 1e-3);
+  // The buffers are reused from one batch to the next.
+  const float* rotations = result.rotations().data();
+  const char* status = result.status().data();
+  ASSERT_TRUE(EvaluateBatch(*snapshot, batch, &result).ok());
+  EXPECT_EQ(result.rotations().data(), rotations);
+  EXPECT_EQ(result.status().data(), status);
+
+  batch.set_frame_count(2);
+  EXPECT_EQ(EvaluateBatch(*snapshot, batch, &result).code(),
+            absl::StatusCode::kInvalidArgument);
+  batch.set_limit_set("missing");
+  EXPECT_EQ(EvaluateBatch(*snapshot, batch, &result).code(),
+            absl::StatusCode::kNotFound);
+  batch.set_limit_set("../s");
+  EXPECT_EQ(EvaluateBatch(*snapshot, batch, &result).code(),
+            absl::StatusCode::kInvalidArgument);
+
+  SetBatchError(4, absl::NotFoundError("gone"), &result);
+  EXPECT_EQ(result.seq(), 4u);
+  EXPECT_EQ(result.error().code(), 5);
+  EXPECT_EQ(result.error().message(), "gone");
+  EXPECT_TRUE(result.status().empty());
+}
+
+}  // namespace
+}  // namespace jointlimits::server
