@@ -40,7 +40,7 @@ image:
 ## Builds the image and tests it in a container from the host's Python client
 ## and CLI (docker/test-image.sh); CI runs it after `make test`.
 test-image: deps
-	@JOBS=$(JOBS) JOINTLIMITS_CLI=$(BUILD)/client/cpp/jointlimits docker/test-image.sh
+	@JOBS=$(JOBS) JOINTLIMITS_CLI=$${JOINTLIMITS_CLI:-$(BUILD)/client/cpp/jointlimits} docker/test-image.sh
 
 ## Validates the Kubernetes manifests in docker/k8s/ (kubeconform, strict).
 test-manifests:

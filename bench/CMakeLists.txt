@@ -2,3 +2,4 @@
 add_executable(jointlimits-bench kernel_bench.cc)
 target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
                                                 benchmark::benchmark)
+add_subdirectory(load)

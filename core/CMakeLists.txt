@@ -19,3 +19,11 @@ set_target_properties(jointlimits_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The independent double-precision reference (tests and benchmarks only).
 add_subdirectory(reference)
+
+# Under the fuzz preset the SIMD kernel is built without sanitizers and
+# coverage: instrumenting six Highway targets takes clang tens of minutes and
+# gigabytes, and gathers/intrinsics are not instrumented by ASan anyway. The
+# fuzzers still check every output of the kernel (fuzz/fuzz_support.h).
+if(JOINTLIMITS_BUILD_FUZZ)
+  set_source_files_properties(src/kernel.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+endif()

@@ -79,7 +79,13 @@ COPY examples/*.json /usr/share/jointlimits/examples/
 
 # Every flag of the server has its environment variable; these are the image's
 # defaults (override with -e, or append flags after the image name).
+# JOINTLIMITS_PLAINTEXT: a container must listen on a non-loopback address,
+# which the server serves in plaintext only when told so; who can reach the
+# port is decided where it is published (-p 127.0.0.1:..., a Service). For
+# TLS give JOINTLIMITS_TLS_CERT and JOINTLIMITS_TLS_KEY and set
+# JOINTLIMITS_PLAINTEXT= (empty: --plaintext and --tls-cert exclude each other).
 ENV JOINTLIMITS_LISTEN=0.0.0.0:50051 \
+    JOINTLIMITS_PLAINTEXT=true \
     JOINTLIMITS_DATA_DIR=/var/lib/jointlimits \
     JOINTLIMITS_SEED_DIR=/usr/share/jointlimits/examples \
     JOINTLIMITS_LOG_LEVEL=info

@@ -3,11 +3,14 @@ container through the jointlimits package (client/python).
 
     python image_smoke.py ADDR write    # put, CAS, evaluate, stream
     python image_smoke.py ADDR verify   # after a restart: the sets and versions
+    python image_smoke.py ADDR ro-initial   # --read-only-dir: served, writes refused
+    python image_smoke.py ADDR ro-updated   # ... and reloaded after a ConfigMap-style swap
 
 Prints one line per check; exits non-zero at the first failure.
 """
 
 import sys
+import time
 
 import grpc
 import numpy as np
@@ -103,11 +106,42 @@ def verify(c):
     evaluate(c, 2)
 
 
+def ro_initial(c):
+    sets = {s.name: s.version for s in c.list()}
+    expect(sets == {"human_skeleton": 1}, f"read-only dir served: {sets}")
+    for what, call in (("put", lambda: c.put(SMOKE)),
+                       ("delete", lambda: c.delete("human_skeleton"))):
+        try:
+            call()
+            raise SystemExit(f"FAILED: {what} accepted in read-only mode")
+        except JointLimitsError as e:
+            expect(e.code == grpc.StatusCode.FAILED_PRECONDITION,
+                   f"{what} refused with FAILED_PRECONDITION")
+    joints = len(c.get("human_skeleton").joints)
+    r = c.evaluate("human_skeleton", np.tile(np.float32([0, 0, 0, 1]), (3, joints, 1)))
+    expect(not r.outside.any() and r.limit_set_version == 1, "evaluate against the mounted set")
+
+
+def ro_updated(c):
+    deadline = time.monotonic() + 30
+    while True:
+        sets = {s.name: s.version for s in c.list()}
+        if sets == {"human_skeleton": 2, "docker_smoke": 7}:
+            break
+        if time.monotonic() > deadline:
+            raise SystemExit(f"FAILED: after the swap the server serves {sets}")
+        time.sleep(0.2)
+    ok(f"reloaded after the ..data swap: {sets}")
+    r = c.evaluate("docker_smoke", FRAMES)
+    expect(r.limit_set_version == 7 and r.violating_frames == 2, "the new set evaluates (version 7)")
+
+
 def main():
     addr, phase = sys.argv[1], sys.argv[2]
     print(f"python client ({phase}) against {addr}:")
     with Client(addr, timeout=10) as c:
-        {"write": write, "verify": verify}[phase](c)
+        {"write": write, "verify": verify, "ro-initial": ro_initial,
+         "ro-updated": ro_updated}[phase](c)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,10 @@
 #     under build/) and the CLI (build/release's on the host when built, and
 #     the image's own through exec) put limit sets and evaluate frames;
 #   - after a restart, and in a new container on the same volume, the sets are
-#     there with their versions; SIGTERM stops the server with exit code 0.
+#     there with their versions; SIGTERM stops the server with exit code 0;
+#   - read-only mode as docker/k8s/ runs it (--read-only-dir on a read-only,
+#     ConfigMap-style mount, read-only root filesystem): sets served, writes
+#     refused, a kubelet-style ..data swap reloaded with the new versions.
 # Containers and the volume are removed at the end, pass or fail.
 #
 # Environment: JOINTLIMITS_IMAGE (default jointlimits:test),
@@ -85,8 +88,8 @@ pass "HEALTHCHECK: $hc"
 # Inside the image, without starting the server.
 in_image() { eng run --rm --network host --entrypoint /bin/sh "$image" -c "$1"; }
 
-missing=$(in_image 'ldd /usr/local/bin/jointlimits-server /usr/local/bin/jointlimits | grep "not found" || true')
-[[ -z $missing ]] || fail "unresolved shared libraries: $missing"
+unresolved=$(in_image 'ldd /usr/local/bin/jointlimits-server /usr/local/bin/jointlimits | grep "not found" || true')
+[[ -z $unresolved ]] || fail "unresolved shared libraries: $unresolved"
 pass "every shared library of jointlimits-server and jointlimits resolves"
 
 compilers=$(in_image '
@@ -128,7 +131,7 @@ cli() {
     eng exec -i "$current" jointlimits --addr "$addr" --timeout 10 "$@"
   fi
 }
-image_cli() { eng exec -i "$current" jointlimits --addr "$addr" --timeout 10 "$@"; }
+image_cli() { eng exec "$current" jointlimits --addr "$addr" --timeout 10 "$@" </dev/null; }
 
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 addr=127.0.0.1:$port
@@ -160,6 +163,18 @@ start_container() {
   wait_healthy "$name"
   pass "container $name healthy on $addr"
 }
+
+# --- the image's own defaults: 0.0.0.0:50051, in a network namespace of its own
+# (--network none: nothing published), health through its HEALTHCHECK --------------
+containers+=("$run_id-defaults")
+current=$run_id-defaults
+eng run -d --name "$current" --network none "$image" >/dev/null || fail "run $current"
+wait_healthy "$current"
+out=$(eng exec "$current" jointlimits --addr 127.0.0.1:50051 list) || fail "image CLI list on the defaults"
+[[ $out == *human_skeleton* ]] || fail "the defaults do not serve the seeded examples: $out"
+pass "image defaults: healthy on 0.0.0.0:50051 (plaintext), the examples seeded into /var/lib/jointlimits"
+eng rm -f -v "$current" >/dev/null
+current=""
 
 eng volume create "$volume" >/dev/null || fail "volume create $volume"
 
@@ -221,7 +236,7 @@ eng restart -t 30 "$current" >/dev/null || fail "restart"
 wait_healthy "$current"
 pass "restarted $current, healthy again"
 "$venv/bin/python" docker/image_smoke.py "$addr" verify || fail "python client (verify after restart)"
-out=$(cli get docker_cli) || fail "CLI get after restart"
+out=$(cli get docker_cli </dev/null) || fail "CLI get after restart"
 [[ $out == *'"version": "1"'* || $out == *'"version":"1"'* || $out == *'version: 1'* ]] \
   || fail "CLI get docker_cli after restart: $out"
 pass "after restart: docker_smoke version 2, docker_cli version 1, evaluation as before"
@@ -236,6 +251,42 @@ start_container "$run_id-b"
 "$venv/bin/python" docker/image_smoke.py "$addr" verify || fail "python client (verify in a new container)"
 image_cli health >/dev/null || fail "image CLI health"
 pass "a new container on the same volume has both sets with their versions"
+
+eng rm -f -v "$current" >/dev/null
+
+# --- read-only mode as docker/k8s runs it: a ConfigMap-style directory ------------
+# (the kubelet's layout: KEY -> ..data/KEY, ..data -> ..VERSION, updated by one
+# rename of ..data), mounted read-only, on a read-only root filesystem.
+cm=$work/configmap
+[[ -n $work ]] || fail "no work directory"
+rm -rf "$cm" && mkdir -p "$cm/..v1" "$cm/..v2"
+"$venv/bin/python" - "$cm" <<'EOF' || fail "writing the ConfigMap directories"
+import json, sys
+sys.path.insert(0, "docker")
+import image_smoke
+cm = sys.argv[1]
+s = json.load(open("examples/human_skeleton.json"))
+json.dump(dict(s, version="1"), open(f"{cm}/..v1/human_skeleton.json", "w"))
+json.dump(dict(s, version="2"), open(f"{cm}/..v2/human_skeleton.json", "w"))
+json.dump(dict(image_smoke.SMOKE, version="7"), open(f"{cm}/..v2/docker_smoke.json", "w"))
+EOF
+ln -s ..v1 "$cm/..data"
+ln -s ..data/human_skeleton.json "$cm/human_skeleton.json"
+chmod -R a+rX "$cm"
+containers+=("$run_id-ro")
+current=$run_id-ro
+eng run -d --name "$current" --network host --read-only --tmpfs /tmp \
+  -e JOINTLIMITS_LISTEN="$addr" -e JOINTLIMITS_RELOAD_INTERVAL_S=0.2 \
+  -v "$(pwd)/$cm:/etc/jointlimits/limit-sets:ro" \
+  "$image" --read-only-dir /etc/jointlimits/limit-sets >/dev/null || fail "run $current"
+wait_healthy "$current"
+"$venv/bin/python" docker/image_smoke.py "$addr" ro-initial || fail "python client (read-only)"
+pass "read-only mode (--read-only-dir on a ConfigMap-style mount): served, Put and Delete refused"
+ln -s ..v2 "$cm/..data_tmp" && mv -T "$cm/..data_tmp" "$cm/..data"
+ln -s ..data/docker_smoke.json "$cm/docker_smoke.json"
+rm -rf "$cm/..v1"
+"$venv/bin/python" docker/image_smoke.py "$addr" ro-updated || fail "python client (read-only, after the update)"
+pass "read-only mode: the swapped directory reloaded (human_skeleton v2, docker_smoke v7)"
 
 echo "test-image: image $image, $((size / 1000000)) MB; took $((SECONDS - t0)) s with $cli_desc"
 echo "test-image: $passed passed, 0 failed"

@@ -48,9 +48,14 @@ LimitSetSpec SpecFrom(fuzz::ByteReader& r) {
   return s;
 }
 
+/// The rotation angle between two quaternions, each normalized first (a unit
+/// float quaternion's norm is 1 only to ~1e-7, which acos would magnify).
 double AngleDeg(const float* a, const float* b) {
-  double d = 0;
-  for (int k = 0; k < 4; ++k) d += double(a[k]) * b[k];
+  double d = 0, na = 0, nb = 0;
+  for (int k = 0; k < 4; ++k) {
+    d += double(a[k]) * b[k], na += double(a[k]) * a[k], nb += double(b[k]) * b[k];
+  }
+  d /= std::sqrt(na * nb);
   return 2.0 * std::acos(std::min(1.0, std::abs(d))) * 180.0 / M_PI;
 }
 
@@ -96,8 +101,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         continue;
       }
       if (!near_half_turn && AngleDeg(&out[4 * i], &out0[4 * i]) > 1e-3) {
-        std::fprintf(stderr, "target %s: %g deg\n", SimdTargetName(target),
-                     AngleDeg(&out[4 * i], &out0[4 * i]));
+        std::fprintf(stderr,
+                     "target %s: %g deg; joint %zu, q (%.9g %.9g %.9g %.9g), status %d,\n"
+                     "  target (%.9g %.9g %.9g %.9g) scalar (%.9g %.9g %.9g %.9g)\n"
+                     "  reference (%.9g %.9g %.9g %.9g), psi %g, f %g\n",
+                     SimdTargetName(target), AngleDeg(&out[4 * i], &out0[4 * i]), i % J,
+                     q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3], st[i], out[4 * i],
+                     out[4 * i + 1], out[4 * i + 2], out[4 * i + 3], out0[4 * i], out0[4 * i + 1],
+                     out0[4 * i + 2], out0[4 * i + 3], ref.clamped_xyzw[0], ref.clamped_xyzw[1],
+                     ref.clamped_xyzw[2], ref.clamped_xyzw[3], ref.psi_deg, ref.boundary_deg);
         fuzz::Fail("clamped rotation differs from the scalar path", i);
       }
     }

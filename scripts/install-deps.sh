@@ -5,6 +5,7 @@
 #   scripts/install-deps.sh          build + test dependencies
 #   scripts/install-deps.sh --runtime  only the shared libraries the server needs
 set -euo pipefail
+MODE="${1:-}"
 
 BUILD_PKGS=(
   build-essential cmake ninja-build pkg-config git ca-certificates
@@ -13,11 +14,13 @@ BUILD_PKGS=(
   libabsl-dev libglm-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
   libbenchmark-dev libhwy-dev libcli11-dev nlohmann-json3-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-scipy python3-pytest
+  python3-yaml python3-matplotlib openssl
   python3-venv python3-pip
   golang-go
 )
 RUNTIME_PKGS=(
-  libgrpc++1.51 libgrpc29 libprotobuf32 libhwy1 libspdlog1.10 libfmt9 ca-certificates
+  libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libhwy1 libspdlog1.10 libfmt9
+  libc-ares2 libre2-9 libssl3 zlib1g ca-certificates
 )
 
 if [[ "${1:-}" == "--runtime" ]]; then
@@ -28,12 +31,30 @@ fi
 
 missing=()
 for p in "${PKGS[@]}"; do
-  # golang-go: an existing Go toolchain on PATH is as good.
-  if [[ "$p" == golang-go ]] && command -v go >/dev/null 2>&1; then continue; fi
+  # golang-go: an existing Go toolchain (on PATH or in /usr/local/go) is as good.
+  if [[ "$p" == golang-go ]] && { command -v go >/dev/null 2>&1 || [[ -x /usr/local/go/bin/go ]]; }; then
+    continue
+  fi
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
+check_go() {
+  # The Go client (client/go) needs Go >= 1.21 so that GOTOOLCHAIN can fetch the
+  # toolchain its go.mod names from the Go module proxy; Debian 12's golang-go is
+  # 1.19. Say so plainly rather than fail later.
+  if [[ "$MODE" != "--runtime" ]]; then
+    GO=$(command -v go || echo /usr/local/go/bin/go)
+    if [[ -x "$GO" ]]; then
+      minor=$("$GO" env GOVERSION 2>/dev/null | sed -E 's/^go1\.([0-9]+).*/\1/' || echo 0)
+      if [[ "${minor:-0}" =~ ^[0-9]+$ ]] && ((minor < 21)); then
+        echo "install-deps: warning: $("$GO" version) is too old for client/go (needs >= 1.21)" >&2
+      fi
+    fi
+  fi
+}
+
 if ((${#missing[@]} == 0)); then
+  check_go
   exit 0
 fi
 
@@ -43,3 +64,4 @@ if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+check_go

@@ -11,8 +11,8 @@
 namespace jointlimits::server {
 
 absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
-                           const v1::FrameBatch& batch,
-                           v1::FrameResult* result) {
+                           const v1::FrameBatch& batch, v1::FrameResult* result,
+                           const ServerLimits& limits) {
   result->Clear();
   result->set_seq(batch.seq());
   if (absl::Status s = CheckLimitSetName(batch.limit_set(), "limit_set");
@@ -30,6 +30,12 @@ absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
   const CompiledLimitSet& set = *entry->compiled;
   const uint64_t joints = set.joint_count();
   const uint64_t frames = batch.frame_count();
+  if (frames > limits.max_frames_per_batch) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "frame_count: ", frames, " frames, at most ",
+        limits.max_frames_per_batch,
+        " allowed per batch (--max-frames-per-batch); split the batch"));
+  }
   const uint64_t want = frames * joints * 4;  // < 2^32 * 2^8 * 4: no overflow
   const uint64_t got = static_cast<uint64_t>(batch.rotations_size());
   if (got != want) {

@@ -5,6 +5,7 @@
 
 #include "absl/status/status.h"
 #include "jointlimits/v1/jointlimits.pb.h"
+#include "server/limits.h"
 #include "server/registry.h"
 
 namespace jointlimits::server {
@@ -15,10 +16,11 @@ namespace jointlimits::server {
 /// arrays when report_excess, the clamped rotations when clamp. `result` is
 /// cleared first; its buffers are reused, so once they have grown a batch
 /// allocates nothing. On error only seq is set and the status says why:
-/// INVALID_ARGUMENT (name, projection, rotations length) or NOT_FOUND.
+/// INVALID_ARGUMENT (name, projection, frame_count above
+/// limits.max_frames_per_batch, rotations length) or NOT_FOUND.
 absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
-                           const v1::FrameBatch& batch,
-                           v1::FrameResult* result);
+                           const v1::FrameBatch& batch, v1::FrameResult* result,
+                           const ServerLimits& limits = {});
 
 /// Sets `result` to the rejection of batch `seq` with `status`.
 void SetBatchError(uint64_t seq, const absl::Status& status,

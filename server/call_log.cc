@@ -46,6 +46,14 @@ void LogCall(const grpc::CallbackServerContext& context,
   LogCall(context.peer(), method, set, status);
 }
 
+void LogWrite(const grpc::CallbackServerContext& context,
+              absl::string_view method, absl::string_view set, uint64_t version,
+              absl::string_view principal) {
+  spdlog::info("write: method={} peer={} set=\"{}\" version={} principal={}",
+               method, context.peer(), Printable(set), version,
+               principal.empty() ? "-" : principal);
+}
+
 void LogRejectedBatch(absl::string_view peer, absl::string_view set,
                       uint64_t seq, const absl::Status& status) {
   spdlog::info(

@@ -38,6 +38,13 @@ void LogCall(const grpc::CallbackServerContext& context,
              absl::string_view method, absl::string_view set,
              const absl::Status& status);
 
+/// Logs a write that took effect (info level, for the audit trail): the
+/// method, peer, set and version, and the name of the token that made it
+/// (`principal`; empty without --tokens). Never the token itself.
+void LogWrite(const grpc::CallbackServerContext& context,
+              absl::string_view method, absl::string_view set, uint64_t version,
+              absl::string_view principal);
+
 /// Logs a Stream batch that was rejected (the stream goes on).
 void LogRejectedBatch(absl::string_view peer, absl::string_view set,
                       uint64_t seq, const absl::Status& status);

@@ -3,6 +3,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "server/convert.h"
@@ -12,11 +13,39 @@
 
 namespace jointlimits::server {
 
-absl::StatusOr<std::shared_ptr<LimitSetEntry>> CompileEntry(v1::LimitSet set) {
+absl::Status CheckSetLimits(const v1::LimitSet& set,
+                            const ServerLimits& limits) {
+  const size_t joints = static_cast<size_t>(set.joints_size());
+  if (joints > limits.max_joints_per_set) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("limit_set.joints: ", joints, " joints, at most ",
+                     limits.max_joints_per_set,
+                     " allowed per limit set (--max-joints-per-set)"));
+  }
+  for (int i = 0; i < set.joints_size(); ++i) {
+    const v1::JointLimit& joint = set.joints(i);
+    const size_t vertices =
+        static_cast<size_t>(joint.polygon().vertices_size());
+    if (vertices > limits.max_polygon_vertices) {
+      constexpr size_t kShown = 64;
+      return absl::InvalidArgumentError(absl::StrCat(
+          "limit_set.joints[", i, "] (joint \"",
+          absl::CHexEscape(absl::string_view(joint.joint()).substr(0, kShown)),
+          "\"): polygon of ", vertices, " vertices, at most ",
+          limits.max_polygon_vertices,
+          " allowed per polygon (--max-polygon-vertices)"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<LimitSetEntry>> CompileEntry(
+    v1::LimitSet set, const ServerLimits& limits) {
   if (absl::Status s = CheckLimitSetName(set.name(), "limit_set.name");
       !s.ok()) {
     return s;
   }
+  if (absl::Status s = CheckSetLimits(set, limits); !s.ok()) return s;
   absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> compiled =
       CompiledLimitSet::Compile(ToLimitSetSpec(set));
   if (!compiled.ok()) {
@@ -29,10 +58,21 @@ absl::StatusOr<std::shared_ptr<LimitSetEntry>> CompileEntry(v1::LimitSet set) {
   return entry;
 }
 
-Catalog::Catalog(Store* store, Registry* registry)
-    : store_(store), registry_(registry) {}
+Catalog::Catalog(Store* store, Registry* registry, const ServerLimits& limits,
+                 std::string read_only_dir)
+    : store_(store),
+      registry_(registry),
+      limits_(limits),
+      read_only_dir_(std::move(read_only_dir)) {}
+
+absl::Status Catalog::ReadOnlyError() const {
+  return absl::FailedPreconditionError(
+      absl::StrCat("the server is read-only: it serves the limit-set files of ",
+                   read_only_dir_, " (--read-only-dir); change them there"));
+}
 
 absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
+  if (read_only()) return ReadOnlyError();
   absl::MutexLock lock(&write_mu_);
   LimitSetDirContents contents = store_->LoadAll();
   if (!contents.readable) {
@@ -46,6 +86,13 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
     size_t seeded = 0;
     for (LimitSetFile& file : seeds.files) {
       file.set.set_version(1);
+      if (registry_->Current()->sets.size() >= limits_.max_limit_sets) {
+        spdlog::error(
+            "seed: skipping {}: the store holds {} limit sets, the most "
+            "allowed (--max-limit-sets)",
+            file.path, limits_.max_limit_sets);
+        continue;
+      }
       if (registry_->Current()->Find(file.set.name()) != nullptr) {
         spdlog::error(
             "seed: skipping {}: a set named \"{}\" was already seeded",
@@ -53,7 +100,7 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
         continue;
       }
       absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
-          CompileEntry(file.set);
+          CompileEntry(file.set, limits_);
       if (!entry.ok()) {
         spdlog::error("seed: skipping invalid limit-set file {}: {}", file.path,
                       entry.status().message());
@@ -82,7 +129,7 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
       file.set.set_version(1);
     }
     absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
-        CompileEntry(std::move(file.set));
+        CompileEntry(std::move(file.set), limits_);
     if (!entry.ok()) {
       spdlog::error("store: skipping invalid limit-set file {}: {}", file.path,
                     entry.status().message());
@@ -92,22 +139,37 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
                   (*entry)->version(), file.path);
     loaded.push_back(*std::move(entry));
   }
+  if (loaded.size() > limits_.max_limit_sets) {
+    // Stored sets are never dropped; new ones are refused until under.
+    spdlog::warn(
+        "store: holds {} limit sets, more than --max-limit-sets ({}); Puts "
+        "of new sets will fail until some are deleted",
+        loaded.size(), limits_.max_limit_sets);
+  }
   registry_->UpsertAll(std::move(loaded));
   return absl::OkStatus();
 }
 
 absl::StatusOr<v1::LimitSet> Catalog::Put(const v1::LimitSet& set,
                                           uint64_t expected_version) {
+  if (read_only()) return ReadOnlyError();
   // Validate and compile outside the lock: it is the expensive part.
   v1::LimitSet stored = set;
   stored.clear_version();
   absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
-      CompileEntry(std::move(stored));
+      CompileEntry(std::move(stored), limits_);
   if (!entry.ok()) return entry.status();
 
   absl::MutexLock lock(&write_mu_);
-  const LimitSetEntry* current = registry_->Current()->Find(set.name());
+  std::shared_ptr<const RegistrySnapshot> snapshot = registry_->Current();
+  const LimitSetEntry* current = snapshot->Find(set.name());
   const uint64_t current_version = current ? current->version() : 0;
+  if (current == nullptr && snapshot->sets.size() >= limits_.max_limit_sets) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "limit sets: the store holds ", snapshot->sets.size(),
+        " limit sets, at most ", limits_.max_limit_sets,
+        " allowed (--max-limit-sets); delete one or replace an existing set"));
+  }
   if (expected_version != 0 && expected_version != current_version) {
     return absl::FailedPreconditionError(
         current == nullptr
@@ -127,6 +189,7 @@ absl::StatusOr<v1::LimitSet> Catalog::Put(const v1::LimitSet& set,
 
 absl::StatusOr<uint64_t> Catalog::Delete(absl::string_view name,
                                          uint64_t expected_version) {
+  if (read_only()) return ReadOnlyError();
   if (absl::Status s = CheckLimitSetName(name, "name"); !s.ok()) return s;
   absl::MutexLock lock(&write_mu_);
   const LimitSetEntry* current = registry_->Current()->Find(name);

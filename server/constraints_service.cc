@@ -7,19 +7,22 @@
 namespace jointlimits::server {
 
 ConstraintsService::ConstraintsService(const Registry* registry,
-                                       const ServingState* state)
-    : registry_(registry), state_(state) {}
+                                       const ServingState* state,
+                                       const Authorizer* auth,
+                                       const ServerLimits& limits)
+    : registry_(registry), state_(state), auth_(auth), limits_(limits) {}
 
 grpc::ServerUnaryReactor* ConstraintsService::Evaluate(
     grpc::CallbackServerContext* context, const v1::FrameBatch* request,
     v1::FrameResult* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status;
-  if (!state_->loaded()) {
-    status =
-        absl::UnavailableError("the server is starting (loading its store)");
-  } else {
-    status = EvaluateBatch(*registry_->Current(), *request, response);
+  absl::Status status =
+      state_->loaded()
+          ? CheckToken(auth_, *context, Scope::kRead, kEvaluateMethod)
+          : absl::UnavailableError(
+                "the server is starting (loading its store)");
+  if (status.ok()) {
+    status = EvaluateBatch(*registry_->Current(), *request, response, limits_);
   }
   LogCall(*context, kEvaluateMethod, request->limit_set(), status);
   reactor->Finish(ToGrpcStatus(status));
@@ -28,7 +31,8 @@ grpc::ServerUnaryReactor* ConstraintsService::Evaluate(
 
 grpc::ServerBidiReactor<v1::FrameBatch, v1::FrameResult>*
 ConstraintsService::Stream(grpc::CallbackServerContext* context) {
-  return StreamReactor::Start(context, registry_, state_, &streams_);
+  return StreamReactor::Start(context, registry_, state_, &streams_, auth_,
+                              limits_);
 }
 
 }  // namespace jointlimits::server

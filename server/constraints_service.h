@@ -7,6 +7,8 @@
 
 #include "grpcpp/grpcpp.h"
 #include "jointlimits/v1/jointlimits.grpc.pb.h"
+#include "server/auth.h"
+#include "server/limits.h"
 #include "server/registry.h"
 #include "server/serving_state.h"
 #include "server/stream_tracker.h"
@@ -15,11 +17,14 @@ namespace jointlimits::server {
 
 /// Evaluation takes no lock held by writers: each batch reads one registry
 /// snapshot and is evaluated wholly against the version of its set in that
-/// snapshot (FrameResult.limit_set_version says which).
+/// snapshot (FrameResult.limit_set_version says which). With an Authorizer,
+/// both methods need a token of scope `read` (or `admin`).
 class ConstraintsService final : public v1::Constraints::CallbackService {
  public:
-  /// Both must outlive the service.
-  ConstraintsService(const Registry* registry, const ServingState* state);
+  /// All must outlive the service; `auth` may be null (no authentication).
+  ConstraintsService(const Registry* registry, const ServingState* state,
+                     const Authorizer* auth = nullptr,
+                     const ServerLimits& limits = {});
 
   grpc::ServerUnaryReactor* Evaluate(grpc::CallbackServerContext* context,
                                      const v1::FrameBatch* request,
@@ -36,6 +41,8 @@ class ConstraintsService final : public v1::Constraints::CallbackService {
  private:
   const Registry* registry_;
   const ServingState* state_;
+  const Authorizer* auth_;
+  const ServerLimits limits_;
   StreamTracker streams_;
 };
 

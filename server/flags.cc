@@ -1,6 +1,11 @@
 #include "server/flags.h"
 
+#include <iostream>
+#include <string>
+
 #include "CLI/CLI.hpp"
+#include "absl/status/status.h"
+#include "server/transport.h"
 
 namespace jointlimits::server {
 
@@ -37,12 +42,98 @@ std::optional<int> ParseFlags(int argc, char** argv, ServerFlags* flags) {
       ->envname("JOINTLIMITS_SHUTDOWN_TIMEOUT_S")
       ->check(CLI::Range(0.0, 600.0))
       ->capture_default_str();
+
+  CLI::Option* cert =
+      app.add_option("--tls-cert", flags->tls_cert,
+                     "the server's TLS certificate chain (PEM file); with "
+                     "--tls-key, the server speaks only TLS")
+          ->envname("JOINTLIMITS_TLS_CERT");
+  CLI::Option* key = app.add_option("--tls-key", flags->tls_key,
+                                    "the private key of --tls-cert (PEM file)")
+                         ->envname("JOINTLIMITS_TLS_KEY");
+  CLI::Option* client_ca =
+      app.add_option("--tls-client-ca", flags->tls_client_ca,
+                     "CA certificates (PEM file): require every client to "
+                     "present a certificate they signed (mutual TLS)")
+          ->envname("JOINTLIMITS_TLS_CLIENT_CA");
+  app.add_flag("--plaintext", flags->plaintext,
+               "serve without TLS even on a non-loopback address (without "
+               "it, and without --tls-cert, only loopback is served)")
+      ->envname("JOINTLIMITS_PLAINTEXT");
+  cert->needs(key);
+  key->needs(cert);
+  client_ca->needs(cert);
+  app.add_option("--health-listen", flags->health_listen,
+                 "also serve only the health service (grpc.health.v1), in "
+                 "plaintext, on this host:port: for probes that cannot speak "
+                 "TLS, such as the kubelet's")
+      ->envname("JOINTLIMITS_HEALTH_LISTEN");
+  app.add_option("--tokens", flags->tokens,
+                 "bearer-token file (lines of NAME SCOPE TOKEN, scope read or "
+                 "admin), reread when it changes; without it, no "
+                 "authentication")
+      ->envname("JOINTLIMITS_TOKENS");
+  app.add_option("--read-only-dir", flags->read_only_dir,
+                 "serve the limit-set files (<name>.json) of this directory, "
+                 "reloading them when they change, and refuse writes; no "
+                 "store is used")
+      ->envname("JOINTLIMITS_READ_ONLY_DIR");
+  app.add_option("--reload-interval-s", flags->reload_interval_s,
+                 "how often the token file, the read-only directory and the "
+                 "TLS files are checked for changes, in seconds")
+      ->envname("JOINTLIMITS_RELOAD_INTERVAL_S")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+
+  ServerLimits& limits = flags->limits;
+  app.add_option("--max-frames-per-batch", limits.max_frames_per_batch,
+                 "most frames in one FrameBatch")
+      ->envname("JOINTLIMITS_MAX_FRAMES_PER_BATCH")
+      ->check(CLI::Range(1u, 1u << 30))
+      ->capture_default_str();
+  app.add_option("--max-joints-per-set", limits.max_joints_per_set,
+                 "most joints in one limit set (the core's cap is 256)")
+      ->envname("JOINTLIMITS_MAX_JOINTS_PER_SET")
+      ->check(CLI::Range(size_t{1}, kMaxJointsPerSet))
+      ->capture_default_str();
+  app.add_option("--max-polygon-vertices", limits.max_polygon_vertices,
+                 "most vertices in one swing polygon (the core's cap is 1024)")
+      ->envname("JOINTLIMITS_MAX_POLYGON_VERTICES")
+      ->check(CLI::Range(size_t{3}, kMaxPolygonVertices))
+      ->capture_default_str();
+  app.add_option("--max-limit-sets", limits.max_limit_sets,
+                 "most limit sets held")
+      ->envname("JOINTLIMITS_MAX_LIMIT_SETS")
+      ->check(CLI::Range(size_t{1}, size_t{1000000}))
+      ->capture_default_str();
+  app.add_option("--max-streams", limits.max_streams,
+                 "most Stream calls open at once")
+      ->envname("JOINTLIMITS_MAX_STREAMS")
+      ->check(CLI::Range(size_t{1}, size_t{1000000}))
+      ->capture_default_str();
+  app.add_option("--max-connection-idle-s", flags->max_connection_idle_s,
+                 "close connections without calls after this long, in "
+                 "seconds (0: never)")
+      ->envname("JOINTLIMITS_MAX_CONNECTION_IDLE_S")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
+  app.add_option("--max-connection-age-s", flags->max_connection_age_s,
+                 "ask clients to move to a new connection after this long, "
+                 "in seconds; calls in progress are not cut (0: never)")
+      ->envname("JOINTLIMITS_MAX_CONNECTION_AGE_S")
+      ->check(CLI::Range(0, 1 << 20))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // app.exit prints the help, the version or the error; CLI11's own error
     // codes are folded into the conventional 2 for a usage error.
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (absl::Status s = CheckTransportFlags(*flags); !s.ok()) {
+    std::cerr << "jointlimits-server: " << s.message() << "\n"
+              << "Run with --help for more information.\n";
+    return 2;
   }
   return std::nullopt;
 }

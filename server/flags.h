@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 
+#include "server/limits.h"
+
 namespace jointlimits::server {
 
 /// Everything the server is configured with.
@@ -27,6 +29,51 @@ struct ServerFlags {
   /// `--shutdown-timeout-s`, JOINTLIMITS_SHUTDOWN_TIMEOUT_S: how long a drain
   /// waits for in-flight calls before cancelling them.
   double shutdown_timeout_s = 5.0;
+
+  /// `--tls-cert`, JOINTLIMITS_TLS_CERT: the server's certificate chain (PEM).
+  /// With `--tls-key`, the server speaks only TLS.
+  std::string tls_cert;
+  /// `--tls-key`, JOINTLIMITS_TLS_KEY: the private key of `--tls-cert` (PEM).
+  std::string tls_key;
+  /// `--tls-client-ca`, JOINTLIMITS_TLS_CLIENT_CA: CA certificates (PEM);
+  /// when given, every client must present a certificate they signed (mutual
+  /// TLS). Needs `--tls-cert`.
+  std::string tls_client_ca;
+  /// `--plaintext`, JOINTLIMITS_PLAINTEXT: serve without TLS on any address.
+  /// Without it and without `--tls-cert`, plaintext is served only on a
+  /// loopback address (127.0.0.0/8, [::1], localhost, unix:); anything else
+  /// is refused at start.
+  bool plaintext = false;
+  /// `--health-listen`, JOINTLIMITS_HEALTH_LISTEN: also serve grpc.health.v1
+  /// (and nothing else but reflection) in plaintext on this address, for
+  /// probes that cannot speak TLS or present a client certificate (the
+  /// kubelet's gRPC probes). Empty: no such port.
+  std::string health_listen;
+  /// `--tokens`, JOINTLIMITS_TOKENS: the bearer-token file (format in
+  /// server/auth.h), reread when it changes. Empty: no authentication.
+  std::string tokens;
+  /// `--read-only-dir`, JOINTLIMITS_READ_ONLY_DIR: serve the limit-set files
+  /// of this directory (e.g. a mounted ConfigMap) instead of a store, reload
+  /// them when they change, refuse Put and Delete. `--data-dir` and
+  /// `--seed-dir` are then unused.
+  std::string read_only_dir;
+  /// `--reload-interval-s`, JOINTLIMITS_RELOAD_INTERVAL_S: how often the
+  /// token file, the read-only directory and the TLS files are checked for
+  /// changes (TLS files: whole seconds, at least 1).
+  double reload_interval_s = 1.0;
+  /// `--max-frames-per-batch`, `--max-joints-per-set`,
+  /// `--max-polygon-vertices`, `--max-limit-sets`, `--max-streams` (and
+  /// JOINTLIMITS_MAX_FRAMES_PER_BATCH, ...): see server/limits.h.
+  ServerLimits limits;
+  /// `--max-connection-idle-s`, JOINTLIMITS_MAX_CONNECTION_IDLE_S: a
+  /// connection without calls for this long is closed (clients reconnect on
+  /// their next call). 0: never.
+  int max_connection_idle_s = 1800;
+  /// `--max-connection-age-s`, JOINTLIMITS_MAX_CONNECTION_AGE_S: after this
+  /// long (+-10%) a connection is asked to go away (HTTP/2 GOAWAY): calls on
+  /// it, streams included, run to their end, new calls go on a new connection,
+  /// so clients re-resolve and spread over new replicas. 0: never.
+  int max_connection_age_s = 1800;
 };
 
 /// Parses argv (and the environment) into `flags`. Returns an exit code when

@@ -27,8 +27,19 @@ void Finish(grpc::CallbackServerContext* context,
 }  // namespace
 
 LimitSetsService::LimitSetsService(Catalog* catalog, SerialExecutor* writer,
-                                   const ServingState* state)
-    : catalog_(catalog), writer_(writer), state_(state) {}
+                                   const ServingState* state,
+                                   const Authorizer* auth)
+    : catalog_(catalog), writer_(writer), state_(state), auth_(auth) {}
+
+absl::StatusOr<std::string> LimitSetsService::WriterName(
+    const grpc::CallbackServerContext& context,
+    absl::string_view method) const {
+  if (auth_ == nullptr) return std::string();
+  absl::StatusOr<Principal> principal =
+      auth_->Check(context, Scope::kAdmin, method);
+  if (!principal.ok()) return principal.status();
+  return std::move(principal->name);
+}
 
 grpc::ServerUnaryReactor* LimitSetsService::PutLimitSet(
     grpc::CallbackServerContext* context, const v1::PutLimitSetRequest* request,
@@ -39,19 +50,30 @@ grpc::ServerUnaryReactor* LimitSetsService::PutLimitSet(
     Finish(context, reactor, kPutLimitSetMethod, name, StartingError());
     return reactor;
   }
+  absl::StatusOr<std::string> principal =
+      WriterName(*context, kPutLimitSetMethod);
+  if (!principal.ok()) {
+    Finish(context, reactor, kPutLimitSetMethod, name, principal.status());
+    return reactor;
+  }
   if (!request->has_limit_set()) {
     Finish(context, reactor, kPutLimitSetMethod, name,
            absl::InvalidArgumentError("limit_set: required"));
     return reactor;
   }
   // The request and response stay valid until Finish.
-  writer_->Submit([this, context, reactor, request, response] {
-    absl::StatusOr<v1::LimitSet> stored =
-        catalog_->Put(request->limit_set(), request->expected_version());
-    if (stored.ok()) *response = *std::move(stored);
-    Finish(context, reactor, kPutLimitSetMethod, request->limit_set().name(),
-           stored.status());
-  });
+  writer_->Submit(
+      [this, context, reactor, request, response, who = *std::move(principal)] {
+        absl::StatusOr<v1::LimitSet> stored =
+            catalog_->Put(request->limit_set(), request->expected_version());
+        if (stored.ok()) {
+          *response = *std::move(stored);
+          LogWrite(*context, kPutLimitSetMethod, response->name(),
+                   response->version(), who);
+        }
+        Finish(context, reactor, kPutLimitSetMethod,
+               request->limit_set().name(), stored.status());
+      });
   return reactor;
 }
 
@@ -59,10 +81,12 @@ grpc::ServerUnaryReactor* LimitSetsService::GetLimitSet(
     grpc::CallbackServerContext* context, const v1::GetLimitSetRequest* request,
     v1::LimitSet* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status;
-  if (!state_->loaded()) {
-    status = StartingError();
-  } else if (status = CheckLimitSetName(request->name(), "name"); status.ok()) {
+  absl::Status status =
+      state_->loaded()
+          ? CheckToken(auth_, *context, Scope::kRead, kGetLimitSetMethod)
+          : StartingError();
+  if (status.ok()) status = CheckLimitSetName(request->name(), "name");
+  if (status.ok()) {
     std::shared_ptr<const RegistrySnapshot> snapshot =
         catalog_->registry().Current();
     if (const LimitSetEntry* entry = snapshot->Find(request->name())) {
@@ -81,10 +105,11 @@ grpc::ServerUnaryReactor* LimitSetsService::ListLimitSets(
     const v1::ListLimitSetsRequest* /*request*/,
     v1::ListLimitSetsResponse* response) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status;
-  if (!state_->loaded()) {
-    status = StartingError();
-  } else {
+  const absl::Status status =
+      state_->loaded()
+          ? CheckToken(auth_, *context, Scope::kRead, kListLimitSetsMethod)
+          : StartingError();
+  if (status.ok()) {
     std::shared_ptr<const RegistrySnapshot> snapshot =
         catalog_->registry().Current();
     for (const auto& entry : snapshot->SortedEntries()) {
@@ -105,10 +130,21 @@ grpc::ServerUnaryReactor* LimitSetsService::DeleteLimitSet(
            StartingError());
     return reactor;
   }
-  writer_->Submit([this, context, reactor, request, response] {
+  absl::StatusOr<std::string> principal =
+      WriterName(*context, kDeleteLimitSetMethod);
+  if (!principal.ok()) {
+    Finish(context, reactor, kDeleteLimitSetMethod, request->name(),
+           principal.status());
+    return reactor;
+  }
+  writer_->Submit([this, context, reactor, request, response,
+                   who = *std::move(principal)] {
     absl::StatusOr<uint64_t> deleted =
         catalog_->Delete(request->name(), request->expected_version());
-    if (deleted.ok()) response->set_deleted_version(*deleted);
+    if (deleted.ok()) {
+      response->set_deleted_version(*deleted);
+      LogWrite(*context, kDeleteLimitSetMethod, request->name(), *deleted, who);
+    }
     Finish(context, reactor, kDeleteLimitSetMethod, request->name(),
            deleted.status());
   });

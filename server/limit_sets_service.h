@@ -4,6 +4,7 @@
 
 #include "grpcpp/grpcpp.h"
 #include "jointlimits/v1/jointlimits.grpc.pb.h"
+#include "server/auth.h"
 #include "server/catalog.h"
 #include "server/serial_executor.h"
 #include "server/serving_state.h"
@@ -11,12 +12,14 @@
 namespace jointlimits::server {
 
 /// Reads answer from the registry on the calling thread; writes (which
-/// fsync) run on `writer`, one at a time, and answer when durable.
+/// fsync) run on `writer`, one at a time, and answer when durable. With an
+/// Authorizer, Get and List need a token of scope `read` or `admin`, Put and
+/// Delete one of scope `admin`.
 class LimitSetsService final : public v1::LimitSets::CallbackService {
  public:
-  /// All must outlive the service.
+  /// All must outlive the service; `auth` may be null (no authentication).
   LimitSetsService(Catalog* catalog, SerialExecutor* writer,
-                   const ServingState* state);
+                   const ServingState* state, const Authorizer* auth = nullptr);
 
   grpc::ServerUnaryReactor* PutLimitSet(grpc::CallbackServerContext* context,
                                         const v1::PutLimitSetRequest* request,
@@ -34,9 +37,16 @@ class LimitSetsService final : public v1::LimitSets::CallbackService {
       v1::DeleteLimitSetResponse* response) override;
 
  private:
+  /// The name of the call's admin token ("" without --tokens), or why the
+  /// call may not write (UNAUTHENTICATED, PERMISSION_DENIED).
+  absl::StatusOr<std::string> WriterName(
+      const grpc::CallbackServerContext& context,
+      absl::string_view method) const;
+
   Catalog* catalog_;
   SerialExecutor* writer_;
   const ServingState* state_;
+  const Authorizer* auth_;
 };
 
 }  // namespace jointlimits::server

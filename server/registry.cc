@@ -43,6 +43,15 @@ void Registry::Erase(absl::string_view name) {
   Publish(std::move(next));
 }
 
+void Registry::ReplaceAll(
+    std::vector<std::shared_ptr<const LimitSetEntry>> entries) {
+  auto next = std::make_shared<RegistrySnapshot>();
+  for (auto& entry : entries) {
+    next->sets.insert_or_assign(entry->name(), std::move(entry));
+  }
+  Publish(std::move(next));
+}
+
 void Registry::Publish(std::shared_ptr<RegistrySnapshot> next) {
   const uint64_t generation = Current()->generation + 1;
   next->generation = generation;

@@ -64,6 +64,8 @@ class Registry {
   void UpsertAll(std::vector<std::shared_ptr<const LimitSetEntry>> entries);
   /// Publishes a snapshot without the set `name` (if it was there).
   void Erase(absl::string_view name);
+  /// Publishes a snapshot holding exactly `entries` (one per name).
+  void ReplaceAll(std::vector<std::shared_ptr<const LimitSetEntry>> entries);
 
  private:
   void Publish(std::shared_ptr<RegistrySnapshot> next);

@@ -37,8 +37,14 @@ absl::Status ErrnoStatus(int err, absl::string_view what) {
 
 /// Reads a whole file of at most kMaxLimitSetFileBytes.
 absl::StatusOr<std::string> ReadSmallFile(const std::string& path) {
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO swapped in after the caller's check must not block.
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return ErrnoStatus(errno, "open");
+  struct stat st;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return absl::InvalidArgumentError("not a regular file");
+  }
   std::string data;
   char buf[64 * 1024];
   while (true) {
@@ -102,6 +108,38 @@ std::string LimitSetToJson(const v1::LimitSet& set) {
   return out;
 }
 
+absl::StatusOr<v1::LimitSet> ReadLimitSetFile(const std::string& path,
+                                              bool name_from_file_name) {
+  const std::string file_name = fs::path(path).filename().string();
+  if (!absl::EndsWith(file_name, kJsonSuffix)) {
+    return absl::InvalidArgumentError("not a .json file");
+  }
+  const std::string stem =
+      file_name.substr(0, file_name.size() - kJsonSuffix.size());
+  std::error_code type_ec;
+  if (!fs::is_regular_file(path, type_ec)) {
+    return absl::InvalidArgumentError("not a regular file");
+  }
+  if (name_from_file_name && !IsValidLimitSetName(stem)) {
+    return CheckLimitSetName(stem, "file name");
+  }
+  absl::StatusOr<std::string> data = ReadSmallFile(path);
+  if (!data.ok()) return data.status();
+  absl::StatusOr<v1::LimitSet> set = ParseLimitSetJson(*data);
+  if (!set.ok()) return set.status();
+  if (set->name().empty()) {
+    if (!IsValidLimitSetName(stem)) {
+      return absl::InvalidArgumentError(
+          "the set has no name and the file name is not a valid one");
+    }
+    set->set_name(stem);
+  } else if (name_from_file_name && set->name() != stem) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "the set is named \"", set->name(), "\" but the file is ", file_name));
+  }
+  return set;
+}
+
 LimitSetDirContents ReadLimitSetDir(const std::string& dir,
                                     bool name_from_file_name) {
   LimitSetDirContents contents;
@@ -127,46 +165,15 @@ LimitSetDirContents ReadLimitSetDir(const std::string& dir,
   std::sort(paths.begin(), paths.end());
   for (const fs::path& path : paths) {
     ++contents.json_files_seen;
-    const std::string path_str = path.string();
-    const std::string file_name = path.filename().string();
-    const std::string stem =
-        file_name.substr(0, file_name.size() - kJsonSuffix.size());
-    auto damaged = [&](absl::string_view why) {
-      ++contents.damaged;
-      spdlog::error("store: skipping damaged limit-set file {}: {}", path_str,
-                    why);
-    };
-    std::error_code type_ec;
-    if (!fs::is_regular_file(path, type_ec)) {
-      damaged("not a regular file");
-      continue;
-    }
-    if (name_from_file_name && !IsValidLimitSetName(stem)) {
-      damaged(CheckLimitSetName(stem, "file name").message());
-      continue;
-    }
-    absl::StatusOr<std::string> data = ReadSmallFile(path_str);
-    if (!data.ok()) {
-      damaged(data.status().message());
-      continue;
-    }
-    absl::StatusOr<v1::LimitSet> set = ParseLimitSetJson(*data);
+    absl::StatusOr<v1::LimitSet> set =
+        ReadLimitSetFile(path.string(), name_from_file_name);
     if (!set.ok()) {
-      damaged(set.status().message());
+      ++contents.damaged;
+      spdlog::error("store: skipping damaged limit-set file {}: {}",
+                    path.string(), set.status().message());
       continue;
     }
-    if (set->name().empty()) {
-      if (!IsValidLimitSetName(stem)) {
-        damaged("the set has no name and the file name is not a valid one");
-        continue;
-      }
-      set->set_name(stem);
-    } else if (name_from_file_name && set->name() != stem) {
-      damaged(absl::StrCat("the set is named \"", set->name(),
-                           "\" but the file is ", file_name));
-      continue;
-    }
-    contents.files.push_back(LimitSetFile{path_str, *std::move(set)});
+    contents.files.push_back(LimitSetFile{path.string(), *std::move(set)});
   }
   return contents;
 }

@@ -41,6 +41,14 @@ absl::StatusOr<v1::LimitSet> ParseLimitSetJson(absl::string_view json);
 /// The JSON mapping of `set`, indented, ending in a newline.
 std::string LimitSetToJson(const v1::LimitSet& set);
 
+/// Reads one limit-set file `<stem>.json` (following symlinks; at most
+/// kMaxLimitSetFileBytes) and parses it. With `name_from_file_name`, `stem`
+/// must be a valid name and the set's name empty (then filled in) or equal to
+/// it; otherwise an empty name is filled in from `stem` when valid. The error
+/// says why the file was not taken.
+absl::StatusOr<v1::LimitSet> ReadLimitSetFile(const std::string& path,
+                                              bool name_from_file_name);
+
 /// Reads every `*.json` file of `dir` (not recursively). Damaged or unreadable
 /// files are logged with their path and counted, never modified. With
 /// `name_from_file_name`, the file name must be `<valid name>.json` and the

@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "server/batch_evaluator.h"
 #include "server/call_log.h"
 #include "server/log_format.h"
@@ -26,24 +27,48 @@ bool IsHuge(const v1::FrameResult& r) {
 StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
                                     const Registry* registry,
                                     const ServingState* state,
-                                    StreamTracker* tracker) {
+                                    StreamTracker* tracker,
+                                    const Authorizer* auth,
+                                    const ServerLimits& limits) {
   std::shared_ptr<StreamReactor> stream(
-      new StreamReactor(context, registry, tracker));
+      new StreamReactor(context, registry, tracker, auth, limits));
   stream->self_ = stream;
-  const bool draining = tracker->Add(stream);
   std::optional<grpc::Status> finish;
+  absl::Status auth_status;
+  if (auth != nullptr) {
+    stream->auth_generation_ = auth->generation();
+    absl::StatusOr<Principal> principal = auth->Check(
+        *context, Scope::kRead, kStreamMethod, &stream->authorization_);
+    auth_status = principal.status();
+  }
   {
     absl::MutexLock lock(&stream->mu_);
     if (!state->loaded()) {
       stream->finished_ = true;
       finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
                             "the server is starting (loading its store)");
-    } else if (draining) {
+    } else if (!auth_status.ok()) {
       stream->finished_ = true;
-      finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                            "the server is shutting down");
+      finish = ToGrpcStatus(auth_status);
     } else {
-      stream->MaybeStartReadLocked();
+      switch (tracker->Add(stream, limits.max_streams)) {
+        case StreamTracker::AddResult::kDraining:
+          stream->finished_ = true;
+          finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                "the server is shutting down");
+          break;
+        case StreamTracker::AddResult::kFull:
+          stream->finished_ = true;
+          finish =
+              grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                           absl::StrCat("streams: ", limits.max_streams,
+                                        " streams are open, the most allowed "
+                                        "(--max-streams); retry later"));
+          break;
+        case StreamTracker::AddResult::kAdded:
+          stream->MaybeStartReadLocked();
+          break;
+      }
     }
   }
   StreamReactor* raw = stream.get();
@@ -52,12 +77,25 @@ StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
 }
 
 StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
-                             const Registry* registry, StreamTracker* tracker)
-    : peer_(context->peer()), tracker_(tracker), cache_(registry) {
+                             const Registry* registry, StreamTracker* tracker,
+                             const Authorizer* auth, const ServerLimits& limits)
+    : peer_(context->peer()),
+      tracker_(tracker),
+      auth_(auth),
+      limits_(limits),
+      cache_(registry) {
   absl::MutexLock lock(&mu_);
   for (size_t i = 0; i < kPipelineDepth; ++i) {
     free_.push_back(std::make_unique<v1::FrameResult>());
   }
+}
+
+absl::Status StreamReactor::RecheckToken() {
+  if (auth_ == nullptr) return absl::OkStatus();
+  const uint64_t generation = auth_->generation();
+  if (generation == auth_generation_) return absl::OkStatus();
+  auth_generation_ = generation;
+  return auth_->Check(authorization_, Scope::kRead, kStreamMethod).status();
 }
 
 void StreamReactor::Drain() {
@@ -89,10 +127,22 @@ void StreamReactor::OnReadDone(bool ok) {
     FinishWith(std::move(finish));
     return;
   }
+  if (absl::Status auth = RecheckToken(); !auth.ok()) {
+    // The batch just read is not evaluated; those before are answered.
+    {
+      absl::MutexLock lock(&mu_);
+      evaluating_ = false;
+      Recycle(std::move(result));
+      auth_failure_ = ToGrpcStatus(auth);
+      finish = MaybeFinishLocked();
+    }
+    FinishWith(std::move(finish));
+    return;
+  }
 
   // One snapshot for the whole batch: it is evaluated against one version.
   const absl::Status status =
-      EvaluateBatch(cache_.Get(), request_, result.get());
+      EvaluateBatch(cache_.Get(), request_, result.get(), limits_);
   if (!status.ok()) {
     SetBatchError(request_.seq(), status, result.get());
     LogRejectedBatch(peer_, request_.limit_set(), request_.seq(), status);
@@ -152,7 +202,7 @@ void StreamReactor::OnDone() {
 
 void StreamReactor::MaybeStartReadLocked() {
   if (reading_ || evaluating_ || reads_done_ || draining_ || broken_ ||
-      finished_ || free_.empty()) {
+      finished_ || auth_failure_.has_value() || free_.empty()) {
     return;
   }
   reading_ = true;
@@ -175,6 +225,10 @@ std::optional<grpc::Status> StreamReactor::MaybeFinishLocked() {
                         "the stream was cancelled or its peer went away");
   }
   if (!to_write_.empty()) return std::nullopt;
+  if (auth_failure_.has_value()) {
+    finished_ = true;
+    return *auth_failure_;
+  }
   if (reads_done_ && !reading_) {
     finished_ = true;
     return grpc::Status::OK;

@@ -14,6 +14,8 @@
 #include "absl/synchronization/mutex.h"
 #include "grpcpp/grpcpp.h"
 #include "jointlimits/v1/jointlimits.pb.h"
+#include "server/auth.h"
+#include "server/limits.h"
 #include "server/registry.h"
 #include "server/serving_state.h"
 #include "server/stream_tracker.h"
@@ -28,7 +30,13 @@ namespace jointlimits::server {
 ///
 /// Ends with OK once the client has half-closed and every result is written;
 /// with UNAVAILABLE when the server drains (after writing the results of
-/// every batch already read); with CANCELLED when the client goes away.
+/// every batch already read); with CANCELLED when the client goes away. With
+/// an Authorizer, a call without a valid `read` token ends at once with
+/// UNAUTHENTICATED (or PERMISSION_DENIED); when the token file changes, the
+/// token is checked again before the next batch, and a token no longer valid
+/// ends the stream the same way (after the results of the batches before).
+/// A call opened while limits.max_streams are open ends at once with
+/// RESOURCE_EXHAUSTED.
 class StreamReactor final
     : public grpc::ServerBidiReactor<v1::FrameBatch, v1::FrameResult> {
  public:
@@ -36,10 +44,12 @@ class StreamReactor final
   static constexpr size_t kPipelineDepth = 4;
 
   /// Creates the reactor for a new call; it owns itself until OnDone.
+  /// `auth` may be null (no authentication); all must outlive the call.
   static StreamReactor* Start(grpc::CallbackServerContext* context,
                               const Registry* registry,
-                              const ServingState* state,
-                              StreamTracker* tracker);
+                              const ServingState* state, StreamTracker* tracker,
+                              const Authorizer* auth,
+                              const ServerLimits& limits);
 
   /// Ends the stream once the batches already read are answered.
   void Drain();
@@ -51,7 +61,12 @@ class StreamReactor final
 
  private:
   StreamReactor(grpc::CallbackServerContext* context, const Registry* registry,
-                StreamTracker* tracker);
+                StreamTracker* tracker, const Authorizer* auth,
+                const ServerLimits& limits);
+
+  /// OK, or why the call's token is no longer good (only rechecked when the
+  /// token file changed since the last check).
+  absl::Status RecheckToken();
 
   void MaybeStartReadLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void MaybeStartWriteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -65,12 +80,19 @@ class StreamReactor final
 
   const std::string peer_;
   StreamTracker* const tracker_;
+  const Authorizer* const auth_;
+  const ServerLimits limits_;
   /// Keeps the reactor alive until OnDone.
   std::shared_ptr<StreamReactor> self_;
 
-  // Touched only by the reaction that holds the batch (one read at a time).
+  // Touched only by the reaction that holds the batch (one read at a time),
+  // or by Start before the first read.
   v1::FrameBatch request_;
   SnapshotCache cache_;
+  /// The call's `authorization` metadata, and the Authorizer's generation
+  /// it was last checked at.
+  std::optional<std::string> authorization_;
+  uint64_t auth_generation_ = 0;
 
   absl::Mutex mu_;
   std::vector<std::unique_ptr<v1::FrameResult>> free_ ABSL_GUARDED_BY(mu_);
@@ -83,7 +105,9 @@ class StreamReactor final
   bool draining_ ABSL_GUARDED_BY(mu_) = false;
   bool broken_ ABSL_GUARDED_BY(mu_) = false;    ///< cancelled or write failed
   bool finished_ ABSL_GUARDED_BY(mu_) = false;  ///< Finish was called
-  std::string last_set_ ABSL_GUARDED_BY(mu_);   ///< for the log
+  /// Set when the token went bad: the status the stream ends with.
+  std::optional<grpc::Status> auth_failure_ ABSL_GUARDED_BY(mu_);
+  std::string last_set_ ABSL_GUARDED_BY(mu_);  ///< for the log
   uint64_t batches_ ABSL_GUARDED_BY(mu_) = 0;
   uint64_t rejected_ ABSL_GUARDED_BY(mu_) = 0;
 };

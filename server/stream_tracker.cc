@@ -6,10 +6,12 @@
 
 namespace jointlimits::server {
 
-bool StreamTracker::Add(const std::shared_ptr<StreamReactor>& stream) {
+StreamTracker::AddResult StreamTracker::Add(
+    const std::shared_ptr<StreamReactor>& stream, size_t max_streams) {
   absl::MutexLock lock(&mu_);
+  if (!draining_ && streams_.size() >= max_streams) return AddResult::kFull;
   streams_.emplace(stream.get(), stream);
-  return draining_;
+  return draining_ ? AddResult::kDraining : AddResult::kAdded;
 }
 
 void StreamTracker::Remove(StreamReactor* stream) {

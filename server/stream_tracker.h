@@ -15,10 +15,16 @@ class StreamReactor;
 
 class StreamTracker {
  public:
-  /// Adds an open stream; returns true if draining has already begun (the
-  /// stream should end at once).
-  bool Add(const std::shared_ptr<StreamReactor>& stream);
-  /// Forgets a stream (from its OnDone).
+  enum class AddResult {
+    kAdded,
+    kDraining,  ///< draining has begun: the stream should end at once
+    kFull,      ///< `max_streams` are open: the stream was not added
+  };
+  /// Adds an open stream, unless draining has begun (it is added, and drained
+  /// with the others) or `max_streams` are already open.
+  AddResult Add(const std::shared_ptr<StreamReactor>& stream,
+                size_t max_streams);
+  /// Forgets a stream (from its OnDone; nothing if it was never added).
   void Remove(StreamReactor* stream);
   /// Marks every stream, and every stream added later, as draining.
   void DrainAll();

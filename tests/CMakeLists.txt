@@ -3,3 +3,11 @@ add_subdirectory(server)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt)
   add_subdirectory(conformance)
 endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability/CMakeLists.txt)
+  add_subdirectory(reliability)
+endif()
+
+# The Kubernetes manifests against the API's own schemas (kubeconform; see
+# docker/k8s/validate.sh), and a self-test that broken variants are rejected.
+add_test(NAME deploy.k8s_manifests COMMAND ${PROJECT_SOURCE_DIR}/docker/k8s/validate.sh)
+set_tests_properties(deploy.k8s_manifests PROPERTIES LABELS deploy TIMEOUT 900)

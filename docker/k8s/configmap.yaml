@@ -3,6 +3,9 @@
 # Deployment mounts this read-only at /etc/jointlimits/limit-sets; change a
 # set by changing this ConfigMap (kubectl apply), and every replica reloads
 # it when the kubelet updates the mounted files (up to a minute or so).
+# Each set carries its "version", raised with every change: replicas then
+# report the same version for the same content (without one, each replica
+# counts the changes it saw itself).
 # Make it from limit-set files with:
 #   kubectl create configmap jointlimits-limit-sets \
 #     --from-file=examples/human_skeleton.json [--from-file=MORE.json ...] \
@@ -19,6 +22,7 @@ data:
   human_skeleton.json: |
     {
       "name": "human_skeleton",
+      "version": "1",
       "joints": [
         {
           "joint": "spine",

@@ -61,6 +61,19 @@ spec:
             - --read-only-dir
             - /etc/jointlimits/limit-sets
           env:
+            # In-cluster plaintext (as the image's default): kubelet gRPC
+            # probes cannot speak TLS. Who may connect: a NetworkPolicy, or a
+            # mesh's mTLS.
+            - name: JOINTLIMITS_PLAINTEXT
+              value: "true"
+            # Clients move to a new connection every 5 minutes, re-resolving
+            # the headless Service, so new replicas get their share soon
+            # after a scale-up (calls in progress are not cut).
+            - name: JOINTLIMITS_MAX_CONNECTION_AGE_S
+              value: "300"
+            # How often the mounted limit sets are checked for changes.
+            - name: JOINTLIMITS_RELOAD_INTERVAL_S
+              value: "2"
             - name: JOINTLIMITS_LOG_LEVEL
               value: info
             - name: JOINTLIMITS_MAX_MESSAGE_MB

@@ -14,7 +14,8 @@ readiness and liveness probes are native gRPC probes on that port; requests
 are set; the pod runs as non-root; the server gets --read-only-dir DIR and DIR
 is a read-only mount (not subPath) of a ConfigMap of these manifests whose
 entries are limit sets (<name>.json, the protobuf JSON of LimitSet, with that
-name); the PodDisruptionBudget leaves room to evict a pod.
+name and a version, so that every replica reports the same versions); the
+PodDisruptionBudget leaves room to evict a pod.
 """
 
 import copy
@@ -170,6 +171,12 @@ def check(docs):
             if not isinstance(ls, dict) or ls.get("name") != stem:
                 bad(path, d, f"{key}: its name is {ls.get('name') if isinstance(ls, dict) else None!r}, not {stem!r}")
                 continue
+            try:
+                version = int(ls.get("version") or 0)
+            except (TypeError, ValueError):
+                version = -1
+            if version <= 0:
+                bad(path, d, f"{key}: no \"version\" (replicas would each count their own versions)")
             joints = ls.get("joints")
             if not isinstance(joints, list) or not joints or not all(
                     isinstance(j, dict) and j.get("joint") for j in joints):
@@ -215,6 +222,8 @@ MUTATIONS = {
                                                 if m.get("readOnly")]),
     "limit-set-not-json": ("lint", lambda ds: _first(ds, "ConfigMap")["data"].__setitem__(
         "broken.json", "{ joints: [ }")),
+    "limit-set-without-version": ("lint", lambda ds: _first(ds, "ConfigMap")["data"].__setitem__(
+        "elbow.json", json.dumps({"name": "elbow", "joints": [{"joint": "r_elbow"}]}))),
 }
 
 

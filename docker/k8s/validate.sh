@@ -100,15 +100,15 @@ for v in $versions; do
   echo "validate: schemas of Kubernetes $v (go mod download k8s.io/kubernetes@v$v)" >&2
   # A module cache of its own (about 110 MB unpacked), dropped once the
   # schemas are made.
-  modcache=$cache/gomodcache
-  moddir=$(cd "$cache" && GOMODCACHE=$modcache GOFLAGS="$GOFLAGS -modcacherw" \
+  tmp=$(mktemp -d "$cache/schemas.XXXXXX")
+  moddir=$(cd "$cache" && GOMODCACHE=$tmp/gomodcache GOFLAGS="$GOFLAGS -modcacherw" \
     "$GO" mod download -json "k8s.io/kubernetes@v$v" |
     "$PY" -c 'import json, sys; print(json.load(sys.stdin)["Dir"])')
-  rm -rf "$dir.tmp"
-  "$PY" "$here/openapi2jsonschema.py" "$moddir/api/openapi-spec/swagger.json" "$dir.tmp"
-  rm -rf "$dir" "$modcache"
-  mv "$dir.tmp" "$dir"
-  touch "$dir/.done"
+  "$PY" "$here/openapi2jsonschema.py" "$moddir/api/openapi-spec/swagger.json" "$tmp/schemas"
+  touch "$tmp/schemas/.done"
+  # Another run may have finished first: keep one.
+  mv -T "$tmp/schemas" "$dir" 2>/dev/null || true
+  rm -rf "$tmp"
 done
 
 conform() {  # conform VERSION FILE... (quiet unless it fails)

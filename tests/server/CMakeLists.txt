@@ -5,6 +5,14 @@ target_link_libraries(jointlimits_server_lib_test
 add_test(NAME server.unit COMMAND jointlimits_server_lib_test)
 set_tests_properties(server.unit PROPERTIES LABELS "server;unit" TIMEOUT 60)
 
+# Tokens, the loopback rule, limits and the read-only directory.
+add_executable(jointlimits_server_security_test security_lib_test.cc)
+target_link_libraries(jointlimits_server_security_test
+  PRIVATE jointlimits_server_lib GTest::gtest_main)
+add_test(NAME server.security_unit COMMAND jointlimits_server_security_test)
+set_tests_properties(server.security_unit PROPERTIES
+  LABELS "server;unit" TIMEOUT 60)
+
 # Integration tests of jointlimits-server: pytest modules run by Debian's
 # /usr/bin/python3 (which has grpcio, protobuf and numpy). Each starts real
 # server processes on free loopback ports with temporary data directories and
@@ -32,6 +40,10 @@ set(JOINTLIMITS_SERVER_PYTESTS
   evaluate
   stream
   lifecycle
+  tls
+  auth
+  limits
+  read_only
 )
 foreach(name ${JOINTLIMITS_SERVER_PYTESTS})
   add_test(

@@ -86,6 +86,58 @@ CHANNEL_OPTIONS = [
 ]
 
 
+class _CallDetails(grpc.ClientCallDetails):
+    def __init__(self, method, timeout, metadata, credentials,
+                 wait_for_ready, compression):
+        self.method = method
+        self.timeout = timeout
+        self.metadata = metadata
+        self.credentials = credentials
+        self.wait_for_ready = wait_for_ready
+        self.compression = compression
+
+
+class BearerToken(grpc.UnaryUnaryClientInterceptor,
+                  grpc.UnaryStreamClientInterceptor,
+                  grpc.StreamUnaryClientInterceptor,
+                  grpc.StreamStreamClientInterceptor):
+    """Adds `authorization: Bearer <token>` to every call of a channel (call
+    credentials would need TLS; this works on plaintext too)."""
+
+    def __init__(self, token):
+        self._entry = ("authorization", f"Bearer {token}")
+
+    def _details(self, d):
+        metadata = list(d.metadata or []) + [self._entry]
+        return _CallDetails(d.method, d.timeout, metadata, d.credentials,
+                            d.wait_for_ready, d.compression)
+
+    def intercept_unary_unary(self, continuation, d, request):
+        return continuation(self._details(d), request)
+
+    def intercept_unary_stream(self, continuation, d, request):
+        return continuation(self._details(d), request)
+
+    def intercept_stream_unary(self, continuation, d, requests):
+        return continuation(self._details(d), requests)
+
+    def intercept_stream_stream(self, continuation, d, requests):
+        return continuation(self._details(d), requests)
+
+
+def make_channel(address, credentials=None, token=None, options=()):
+    """A channel to `address`: TLS with `credentials` (grpc.ssl_channel_
+    credentials) or plaintext, sending `token` as a bearer token."""
+    opts = CHANNEL_OPTIONS + list(options)
+    if credentials is None:
+        channel = grpc.insecure_channel(address, options=opts)
+    else:
+        channel = grpc.secure_channel(address, credentials, options=opts)
+    if token is not None:
+        channel = grpc.intercept_channel(channel, BearerToken(token))
+    return channel
+
+
 def free_port():
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -96,7 +148,12 @@ class ServerProcess:
     """A jointlimits-server child process on a free loopback port."""
 
     def __init__(self, data_dir, seed_dir=None, args=(), env=None,
-                 log_path=None, use_flags=True):
+                 log_path=None, use_flags=True, credentials=None, token=None):
+        """credentials: channel credentials for a TLS server (its own channel
+        and the health checks use them); token: a bearer token its own
+        channel sends."""
+        self.credentials = credentials
+        self.token = token
         self.data_dir = Path(data_dir)
         self.seed_dir = seed_dir
         self.args = list(args)
@@ -129,6 +186,7 @@ class ServerProcess:
                 env.setdefault("JOINTLIMITS_LISTEN", self.address)
                 self.address = env["JOINTLIMITS_LISTEN"]
             with open(self.log_path, "ab") as log:
+                self._log_offset = log.tell()
                 self.proc = subprocess.Popen(self.command(), stdout=log,
                                              stderr=subprocess.STDOUT, env=env)
             if not expect_serving:
@@ -145,8 +203,7 @@ class ServerProcess:
     def health_status(self, service="", timeout=2.0):
         """The health status on a fresh channel (no reconnect backoff), or
         None when the server does not answer."""
-        with grpc.insecure_channel(self.address,
-                                   options=CHANNEL_OPTIONS) as channel:
+        with make_channel(self.address, self.credentials) as channel:
             try:
                 return health_pb2_grpc.HealthStub(channel).Check(
                     health_pb2.HealthCheckRequest(service=service),
@@ -154,9 +211,29 @@ class ServerProcess:
             except grpc.RpcError:
                 return None
 
+    def _log_level(self):
+        cmd = self.command()
+        if "--log-level" in cmd[:-1]:
+            return cmd[cmd.index("--log-level") + 1]
+        env = os.environ if self.env is None else self.env
+        return env.get("JOINTLIMITS_LOG_LEVEL", "info")
+
+    def started_log(self):
+        """The log since the last start."""
+        try:
+            with open(self.log_path, "rb") as f:
+                f.seek(getattr(self, "_log_offset", 0))
+                return f.read().decode(errors="replace")
+        except FileNotFoundError:
+            return ""
+
     def wait_serving(self, timeout=20.0):
+        """True once this process says it serves and health says SERVING.
+        (Health alone could be another process's: other test suites on this
+        machine start servers on free ports too.)"""
         deadline = time.monotonic() + timeout
         host, port = self.address.rsplit(":", 1)
+        logs_info = self._log_level() in ("trace", "debug", "info")
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
                 return False
@@ -165,7 +242,8 @@ class ServerProcess:
             except OSError:
                 time.sleep(0.01)
                 continue
-            if self.health_status() == SERVING:
+            if ((not logs_info or " I serving " in self.started_log())
+                    and self.health_status() == SERVING):
                 return True
             time.sleep(0.01)
         return False
@@ -205,8 +283,8 @@ class ServerProcess:
 
     def channel(self):
         if self._channel is None:
-            self._channel = grpc.insecure_channel(self.address,
-                                                  options=CHANNEL_OPTIONS)
+            self._channel = make_channel(self.address, self.credentials,
+                                         self.token)
         return self._channel
 
     def close_channel(self):

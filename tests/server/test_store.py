@@ -201,3 +201,30 @@ def test_sigkill_during_concurrent_puts_loses_nothing_acknowledged(
     assert sets["shared"].version >= max(shared_acked)
     # Temporary files of interrupted writes are gone after the restart.
     assert [p.name for p in data_dir.iterdir() if ".tmp-" in p.name] == []
+
+
+def test_writes_never_follow_a_planted_symlink(make_server, data_dir,
+                                               tmp_path):
+    """A <name>.json symlink planted in the data directory is replaced by the
+    write (rename over it), never written through; a delete removes the link,
+    not its target."""
+    s = make_server()
+    outside = tmp_path / "outside.json"
+    outside.write_text("precious")
+    (data_dir / "planted.json").symlink_to(outside)
+    (data_dir / "gone.json").symlink_to(outside)
+    put(s, simple_set("planted"))
+    assert outside.read_text() == "precious"
+    assert not (data_dir / "planted.json").is_symlink()
+    assert jlserver.read_set_file(data_dir / "planted.json").name == "planted"
+    # gone.json was never loaded (the server started before it was planted),
+    # so a delete of "gone" is NOT_FOUND and leaves the link and its target.
+    code, _ = jlserver.rpc_code(
+        s.limit_sets().DeleteLimitSet, pb.DeleteLimitSetRequest(name="gone"),
+        timeout=10)
+    assert code == grpc.StatusCode.NOT_FOUND
+    assert outside.read_text() == "precious"
+    s.limit_sets().DeleteLimitSet(pb.DeleteLimitSetRequest(name="planted"),
+                                  timeout=10)
+    assert outside.read_text() == "precious"
+    assert not (data_dir / "planted.json").exists()
