@@ -53,7 +53,8 @@ if [[ $MODE != render ]]; then
     [[ -x $f ]] || { echo "report.sh: $f missing: build first (cmake --build $BUILD)" >&2; exit 1; }
   done
   if [[ $MODE == quick ]]; then REPEAT=1; DUR=1.5; WARM=0.5; SDUR=1; KMIN=0.1
-  else REPEAT=4; DUR=3; WARM=0.7; SDUR=2.5; KMIN=0.5; fi
+  else REPEAT=4; DUR=3; WARM=0.7; SDUR=2.5; KMIN=0.3; fi
+  KREP=$([[ $MODE == quick ]] && echo 1 || echo 3)
   rm -rf "$DATA"; mkdir -p "$DATA"
   TMP=$(mktemp -d /tmp/jointlimits-report-XXXXXX)
   SRV_PID=""
@@ -89,15 +90,18 @@ if [[ $MODE != render ]]; then
   # so that flag alone still prints the console table.
   taskset -c "$SERVER_CPU" "$KBENCH" --benchmark_out="$DATA/kernel.json" \
     --benchmark_out_format=json --benchmark_color=false \
-    --benchmark_min_time="$KMIN" > "$DATA/kernel_console.txt" 2> "$DATA/kernel_ratios.txt"
+    --benchmark_min_time="$KMIN" --benchmark_repetitions="$KREP" \
+    > "$DATA/kernel_console.txt" 2> "$DATA/kernel_ratios.txt"
 
   # --- 2. the service against the null service -------------------------------
   run_load() {  # tag, repeat, duration, scenarios...
-    local tag=$1 rep=$2 dur=$3 sc=$4
+    local tag=$1 rep=$2 dur=$3 sc=$4 hist=()
+    # Histograms only where they are plotted (the headline's W = 1 runs).
+    [[ $tag == headline ]] && hist=(--histograms)
     echo "report.sh: jointlimits-load $tag" >&2
     "$LOAD" --spawn "null=$NULL" --spawn "real=$SERVER" \
       --server-cpu "$SERVER_CPU" --client-cpu "$CLIENT_CPU" \
-      --json --histograms --tag "$tag" --repeat "$rep" \
+      --json "${hist[@]}" --tag "$tag" --repeat "$rep" \
       --duration "$dur" --warmup "$WARM" --scenarios "$sc" >> "$DATA/load.jsonl"
   }
   # The scenarios: B = 1 and 64 at J = 30, check and clamp; W = 1 for latency.
@@ -112,7 +116,7 @@ if [[ $MODE != render ]]; then
   for c in 0 1; do
     for b in 1 2 4 8 16 32 64 128 256 1024; do SWEEP+="S=1,W=8,B=$b,J=30,clamp=$c;"; done
   done
-  run_load sweep 1 "$SDUR" "$SWEEP"
+  run_load sweep 2 "$SDUR" "$SWEEP"
   # The best S, W, B for frames/s with clamp.
   GRID=""
   for s in 1 2 4; do
@@ -167,7 +171,7 @@ if [[ $MODE != render ]]; then
   SRV_PID=$!
   target_load() {  # tag, duration, scenarios
     taskset -c "$CLIENT_CPU" "$LOAD" --target "real=$ADDR" --target-pid "$SRV_PID" \
-      --no-pin --json --histograms --tag "$1" --duration "$2" --warmup "$WARM" \
+      --no-pin --json --tag "$1" --duration "$2" --warmup "$WARM" \
       --scenarios "$3"
   }
   if command -v perf > /dev/null; then
@@ -180,7 +184,7 @@ if [[ $MODE != render ]]; then
       perf record -F 1999 -g -p "$SRV_PID" -o "$TMP/perf-$name.data" -- sleep 4 \
         > /dev/null 2>&1 || true
       wait "$LP"
-      perf report -i "$TMP/perf-$name.data" --stdio --no-children --sort dso \
+      perf report -i "$TMP/perf-$name.data" --stdio --no-children -g none --sort dso \
         --percent-limit 0.5 2> /dev/null | grep -v '^#' | grep -v '^$' | grep '%' \
         > "$DATA/perf_${name}_dso.txt" || true
       perf report -i "$TMP/perf-$name.data" --stdio --no-children -g none \
@@ -220,6 +224,9 @@ EOF
           --data-file "$TMP/batch.json" --connections 1 -c "$c" \
           --duration "${DUR}s" --format json "$ADDR" > "$DATA/ghz_b${b}_c${c}.json" 2> /dev/null || true
         times > "$TMP/times"  # this subshell's, then its children's (ghz's) CPU
+        # Keep ghz's summary, not its per-call details (megabytes).
+        "$PY" -c 'import json,sys; d=json.load(open(sys.argv[1])); d.pop("details",None); json.dump(d,open(sys.argv[1],"w"))' \
+          "$DATA/ghz_b${b}_c${c}.json" 2> /dev/null || true
         sed -n 2p "$TMP/times" > "$DATA/ghz_b${b}_c${c}.cpu"
       )
       target_load ghz "$DUR" "M=unary,S=1,W=$c,B=$b,J=30,clamp=$clamp" >> "$DATA/load_ghz.jsonl"

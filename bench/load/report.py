@@ -150,19 +150,25 @@ class Report:
         if not os.path.exists(path):
             return
         bm = json.load(open(path))
-        rate = {b["name"].replace("/real_time", ""): b.get("items_per_second", 0.0)
-                for b in bm["benchmarks"] if b.get("run_type", "iteration") == "iteration"}
-        # The same rates by CPU time: what the core does while the benchmark
-        # has it (on a shared machine, wall time also counts other work).
-        cpu_rate = {b["name"].replace("/real_time", ""):
-                    b.get("items_per_second", 0.0) * b["real_time"] / b["cpu_time"]
-                    for b in bm["benchmarks"]
-                    if b.get("run_type", "iteration") == "iteration" and b.get("cpu_time")}
+        # The best of the repetitions (other work on the machine only slows a
+        # run down), by wall time as the benchmark reports it, and by CPU time:
+        # what the core does while the benchmark has it.
+        rate, cpu_rate = {}, {}
+        for b in bm["benchmarks"]:
+            if b.get("run_type", "iteration") != "iteration":
+                continue
+            name = b.get("run_name", b["name"]).replace("/real_time", "")
+            r = b.get("items_per_second", 0.0)
+            rate[name] = max(rate.get(name, 0.0), r)
+            if b.get("cpu_time"):
+                cpu_rate[name] = max(cpu_rate.get(name, 0.0), r * b["real_time"] / b["cpu_time"])
         ctx = bm.get("context", {})
         self.w("## The kernel (`jointlimits-bench`)")
         self.w()
+        reps = max([b.get("repetitions", 1) for b in bm["benchmarks"]] + [1])
         self.w(f"`jointlimits-bench --benchmark_out_format=json` pinned to core "
-               f"{self.machine.get('server_cpu', '1')}, 1M random quaternions; every rate is a "
+               f"{self.machine.get('server_cpu', '1')}, 1M random quaternions, best of {reps} "
+               f"repetitions; every rate is a "
                f"ratio of memcpy over the same bytes (16 B per quaternion) in the same run. "
                f"{ctx.get('num_cpus', '?')} cpus at {ctx.get('mhz_per_cpu', '?')} MHz, load average "
                f"{', '.join(f'{x:.1f}' for x in ctx.get('load_avg', []))} when it started. "
@@ -566,7 +572,9 @@ class Report:
                        f"{r.get('server_cpu_us_per_batch', 'n/a')} µs of server CPU per batch.")
                 self.w()
             self.w("```")
-            self.w(open(dso).read().rstrip())
+            # Self time per shared object (the call-graph lines left out).
+            self.w("\n".join(l for l in open(dso).read().rstrip().splitlines()
+                             if "|" not in l and "--" not in l))
             self.w("```")
             self.w()
             if os.path.exists(sym):
