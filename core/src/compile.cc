@@ -152,7 +152,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
 
     int32_t kind = kSwingNone;
     float inv_a2 = 0, inv_b2 = 0;
-    int32_t bin_offset = 0, bin_last = 0;
+    int32_t bin_offset = 0, bin_last = 0, edge_base = 0, edge_span = 0;
     float bin_scale = 0;
     if (std::holds_alternative<SwingPolygon>(js.swing)) {
       kind = kSwingPolygon;
@@ -160,6 +160,8 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       const std::vector<V3>& v = poly_vertices[j];
       const int n = static_cast<int>(v.size());
       const int32_t base = static_cast<int32_t>(cd->edges.nx.size());
+      edge_base = base;
+      edge_span = n + max_walk;
       PolygonGeometry& geo = cd->polygons[j];
       for (int e = 0; e < n + max_walk; ++e) {
         const V3& a = v[e % n];
@@ -168,7 +170,8 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
         add_edge(nrm, b.x, b.y);
         if (e < n) {
           geo.vx.push_back(a.x), geo.vy.push_back(a.y), geo.vz.push_back(a.z);
-          geo.nx.push_back(nrm.x), geo.ny.push_back(nrm.y), geo.nz.push_back(nrm.z);
+          geo.nx.push_back(nrm.x), geo.ny.push_back(nrm.y),
+              geo.nz.push_back(nrm.z);
         }
       }
       const PolygonBins& pb = poly_bins[j];
@@ -190,6 +193,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
     t.inv_a2.push_back(inv_a2), t.inv_b2.push_back(inv_b2);
     t.bin_offset.push_back(bin_offset), t.bin_last.push_back(bin_last);
     t.bin_scale.push_back(bin_scale);
+    t.edge_base.push_back(edge_base), t.edge_span.push_back(edge_span);
 
     if (js.twist.has_value()) {
       const double lo = js.twist->min_deg * kDegToRad;
@@ -198,13 +202,21 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       t.min_at_neg180.push_back(js.twist->min_deg <= -180.0 ? 1.0f : 0.0f);
       // At +-180 the half angle is +-90: exactly (+-1, 0), so that the range
       // [-180, 180] admits t = 180 (cos(pi/2) rounds to 6e-17, not 0).
-      const bool lo_end = js.twist->min_deg <= -180.0, hi_end = js.twist->max_deg >= 180.0;
+      const bool lo_end = js.twist->min_deg <= -180.0,
+                 hi_end = js.twist->max_deg >= 180.0;
       t.min_z.push_back(lo_end ? -1.0f : float(std::sin(lo / 2)));
       t.min_w.push_back(lo_end ? 0.0f : float(std::cos(lo / 2)));
       t.max_z.push_back(hi_end ? 1.0f : float(std::sin(hi / 2)));
       t.max_w.push_back(hi_end ? 0.0f : float(std::cos(hi / 2)));
-      t.min_c.push_back(float(std::cos(lo))), t.min_s.push_back(float(std::sin(lo)));
-      t.max_c.push_back(float(std::cos(hi))), t.max_s.push_back(float(std::sin(hi)));
+      t.min_c.push_back(float(std::cos(lo))),
+          t.min_s.push_back(float(std::sin(lo)));
+      t.max_c.push_back(float(std::cos(hi))),
+          t.max_s.push_back(float(std::sin(hi)));
+      const double bias = std::min(kClampBiasRad, (hi - lo) / 4);
+      t.clamp_min_z.push_back(float(std::sin((lo + bias) / 2)));
+      t.clamp_min_w.push_back(float(std::cos((lo + bias) / 2)));
+      t.clamp_max_z.push_back(float(std::sin((hi - bias) / 2)));
+      t.clamp_max_w.push_back(float(std::cos((hi - bias) / 2)));
       // The middle of the excluded arc (max, min + 360); a plain clamp of it
       // goes to max when it lies above max.
       double mid = (js.twist->max_deg + js.twist->min_deg + 360.0) / 2.0;
@@ -218,23 +230,37 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
           t.max_w.push_back(0);
       t.min_c.push_back(1), t.min_s.push_back(0), t.max_c.push_back(1),
           t.max_s.push_back(0);
+      t.clamp_min_z.push_back(-1), t.clamp_min_w.push_back(0),
+          t.clamp_max_z.push_back(1), t.clamp_max_w.push_back(0);
       t.tie_to_max.push_back(0);
     }
   }
 
   // Pad every per-joint array so gathers and aligned loads stay in bounds.
-  for (auto* v : {&t.px, &t.py, &t.pz, &t.cx, &t.cy, &t.cz, &t.rx, &t.ry,
-                  &t.rz, &t.inv_a2, &t.inv_b2, &t.bin_scale, &t.has_twist, &t.min_at_neg180,
-                  &t.min_w, &t.max_w, &t.min_s, &t.max_s, &t.tie_to_max}) {
+  for (auto* v : {&t.px,         &t.py,
+                  &t.pz,         &t.cx,
+                  &t.cy,         &t.cz,
+                  &t.rx,         &t.ry,
+                  &t.rz,         &t.inv_a2,
+                  &t.inv_b2,     &t.bin_scale,
+                  &t.has_twist,  &t.min_at_neg180,
+                  &t.min_w,      &t.max_w,
+                  &t.min_s,      &t.max_s,
+                  &t.tie_to_max, &t.clamp_min_w,
+                  &t.clamp_max_w}) {
     PadTo(*v, padded, 0.0f);
   }
   for (auto* v : {&t.pw, &t.cw, &t.rw, &t.max_z, &t.min_c, &t.max_c}) {
     PadTo(*v, padded, 1.0f);
   }
   PadTo(t.min_z, padded, -1.0f);
-  for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last}) {
+  PadTo(t.clamp_min_z, padded, -1.0f);
+  PadTo(t.clamp_max_z, padded, 1.0f);
+  for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last, &t.edge_base,
+                  &t.edge_span}) {
     PadTo(*v, padded, int32_t{0});
   }
+  for (size_t k = 0; k < kEdgePadding; ++k) add_edge({0, 0, 1}, 1.0, 0.0);
   return cd;
 }
 

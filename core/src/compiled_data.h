@@ -17,10 +17,13 @@
 #include <cstdint>
 #include <vector>
 
-
 namespace jointlimits::internal {
 
-enum SwingKind : int32_t { kSwingNone = 0, kSwingPolygon = 1, kSwingEllipse = 2 };
+enum SwingKind : int32_t {
+  kSwingNone = 0,
+  kSwingPolygon = 1,
+  kSwingEllipse = 2
+};
 
 /// Plain vectors: gathers and broadcasts need no alignment.
 template <typename T>
@@ -37,18 +40,33 @@ struct JointTable {
   // pseudo-angle spans [0, 4)), and the last bin index.
   AlignedVector<int32_t> bin_offset, bin_last;
   AlignedVector<float> bin_scale;
+  /// Polygon: the joint's first edge in EdgeTable and its edge count with
+  /// the wrap-around copies (n + max_walk); the kernel reads that range as
+  /// vectors (EdgeTable is padded by kEdgePadding).
+  AlignedVector<int32_t> edge_base, edge_span;
   // Twist: 1 when limited; the twist quaternions (z, w) = (sin, cos) of half
   // of each end (unlimited: the ends -180 and 180); (cos, sin) of each end's
   // full angle; 1 when an exact tie between both ends goes to max.
   AlignedVector<float> has_twist, min_at_neg180;
   AlignedVector<float> min_z, min_w, max_z, max_w;
   AlignedVector<float> min_c, min_s, max_c, max_s;
+  /// The ends a twist clamp goes to: kClampBiasRad inside each end (at most
+  /// a quarter of the range), so that the clamped twist re-checks inside.
+  AlignedVector<float> clamp_min_z, clamp_min_w, clamp_max_z, clamp_max_w;
   AlignedVector<float> tie_to_max;
 };
 
 /// Polygon edges of every joint, concatenated; edge e goes from vertex e to
 /// vertex e + 1 (with wrap-around copies appended per polygon, so e + k never
 /// needs a modulo within one bin's walk).
+/// How far inside its range a twist clamp aims (radians of twist); the
+/// kernel's kInwardBias does the same for the swing.
+inline constexpr double kClampBiasRad = 1e-6;
+
+/// Entries after the last edge, so that the kernel may load whole vectors
+/// (up to 8 x 16 floats) from any joint's first edge.
+inline constexpr size_t kEdgePadding = 128;
+
 struct EdgeTable {
   AlignedVector<float> nx, ny, nz;  ///< unit great-circle normal v_e x v_e+1
   /// Horizontal direction of vertex e + 1 (the end of edge e): a' lies in
@@ -64,7 +82,7 @@ struct PolygonGeometry {
 
 struct CompiledData {
   size_t joint_count = 0;
-  bool any_frames = false;       ///< some joint has P or C not identity
+  bool any_frames = false;  ///< some joint has P or C not identity
   std::vector<uint8_t> joint_has_frames;  ///< per joint: P or C not identity
   bool any_polygon = false;
   bool any_ellipse = false;

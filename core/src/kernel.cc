@@ -19,15 +19,27 @@
 ///     (normal z x h) cut with the edge plane: c ~ (n_z h, -(n_xy . h));
 ///     ellipse: psi = 2 atan2(|(x, y)|, s), inside iff
 ///     psi^2 (cos^2 alpha / a^2 + sin^2 alpha / b^2) <= 1, c at polar angle f;
-///  6. clamp: swing' = the direct rotation z -> c, twist' = the nearer end,
-///     q_c' = swing' twist', output P q_c' C^-1 in the input's hemisphere.
+///  6. clamp: c turned kInwardBias toward z along its meridian, swing' = the
+///     direct rotation z -> c, twist' = the nearer end moved kClampBiasRad
+///     inside, q_c' = swing' twist', output P q_c' C^-1 in the input's
+///     hemisphere (the aim inside makes a clamped rotation re-check inside).
+///
+/// Speed (bench/RESULTS.md): no divide or square-root instruction on the
+/// common path (reciprocal estimates with Newton steps); a polygon whose
+/// edges fit in kMaxTableVectors vectors is read by in-register permutation
+/// (a gather costs about a cycle per lane); the stages run over blocks of
+/// kBlock vectors so that the latency of one overlaps the others; many-frame
+/// batches are transposed joint-major through a stack buffer.
 #include <cstring>
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "kernel.cc"
+// foreach_target.h first, then highway.h, then the rest (not sorted).
+// clang-format off
 #include "hwy/foreach_target.h"  // IWYU pragma: keep
 #include "hwy/highway.h"
 #include "hwy/contrib/math/math-inl.h"
+// clang-format on
 #include "kernel.h"
 #include "nearest.h"
 
@@ -45,6 +57,12 @@ using M = hn::Mask<D>;
 constexpr float kRadToDeg = 57.29577951308232f;
 /// Joint-major gathers use 32-bit indices l * 4 J: far below overflow.
 constexpr size_t kMaxJointMajorJoints = 1 << 20;
+/// How far inside the boundary a clamp aims, in radians of swing (and of
+/// twist: the clamp ends in JointTable): a few float roundings of a unit
+/// quaternion, so that a clamped rotation re-checks inside.
+constexpr float kInwardBias = 1e-6f;
+/// Vectors per block: each stage runs over a block before the next.
+constexpr size_t kBlock = 2;
 
 struct Quat4 {
   V x, y, z, w;
@@ -53,10 +71,14 @@ struct Quat4 {
 HWY_INLINE Quat4 QMul(const Quat4& a, const Quat4& b) {
   // Hamilton product (the paper's eq. 1), as fused multiply-adds.
   Quat4 r;
-  r.x = hn::MulAdd(a.w, b.x, hn::MulAdd(a.x, b.w, hn::MulSub(a.y, b.z, hn::Mul(a.z, b.y))));
-  r.y = hn::MulAdd(a.w, b.y, hn::MulAdd(a.y, b.w, hn::MulSub(a.z, b.x, hn::Mul(a.x, b.z))));
-  r.z = hn::MulAdd(a.w, b.z, hn::MulAdd(a.z, b.w, hn::MulSub(a.x, b.y, hn::Mul(a.y, b.x))));
-  r.w = hn::MulSub(a.w, b.w, hn::MulAdd(a.x, b.x, hn::MulAdd(a.y, b.y, hn::Mul(a.z, b.z))));
+  r.x = hn::MulAdd(
+      a.w, b.x, hn::MulAdd(a.x, b.w, hn::MulSub(a.y, b.z, hn::Mul(a.z, b.y))));
+  r.y = hn::MulAdd(
+      a.w, b.y, hn::MulAdd(a.y, b.w, hn::MulSub(a.z, b.x, hn::Mul(a.x, b.z))));
+  r.z = hn::MulAdd(
+      a.w, b.z, hn::MulAdd(a.z, b.w, hn::MulSub(a.x, b.y, hn::Mul(a.y, b.x))));
+  r.w = hn::MulSub(
+      a.w, b.w, hn::MulAdd(a.x, b.x, hn::MulAdd(a.y, b.y, hn::Mul(a.z, b.z))));
   return r;
 }
 
@@ -89,14 +111,44 @@ HWY_INLINE V Recip(D d, V x) {
   return y;
 }
 
+/// sqrt(x) = x / sqrt(x) for x >= 0, without the (slow) square-root unit;
+/// exact 0 at 0, and below FLT_MIN off by a negligible amount.
+HWY_INLINE V SqrtFast(D d, V x) {
+  return hn::Mul(x, RSqrt(d, hn::Max(x, hn::Set(d, 1.17549435e-38f))));
+}
+
 /// atan2(y, x) for y >= 0 via Highway's atan on [0, 1].
 HWY_INLINE V Atan2Pos(D d, V y, V x) {
   const V ax = hn::Abs(x);
   const V mx = hn::Max(ax, y), mn = hn::Min(ax, y);
-  const V ratio = hn::Div(mn, hn::Max(mx, hn::Set(d, 1e-37f)));
+  const V ratio = hn::Min(
+      hn::Mul(mn, Recip(d, hn::Max(mx, hn::Set(d, 1e-37f)))), hn::Set(d, 1.0f));
   V r = hn::Atan(d, ratio);
-  r = hn::IfThenElse(hn::Gt(y, ax), hn::Sub(hn::Set(d, 1.5707963267948966f), r), r);
-  r = hn::IfThenElse(hn::Lt(x, hn::Zero(d)), hn::Sub(hn::Set(d, 3.141592653589793f), r), r);
+  r = hn::IfThenElse(hn::Gt(y, ax), hn::Sub(hn::Set(d, 1.5707963267948966f), r),
+                     r);
+  r = hn::IfThenElse(hn::Lt(x, hn::Zero(d)),
+                     hn::Sub(hn::Set(d, 3.141592653589793f), r), r);
+  return r;
+}
+
+/// Tables of at most this many vectors are read with in-register lookups.
+constexpr size_t kMaxTableVectors = 8;
+
+/// t[local] per lane from `ntab` consecutive vectors at t (local in
+/// [0, ntab Lanes)): one in-register permutation per vector, no gather.
+HWY_INLINE V TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
+                         VI local) {
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const auto ix = hn::IndicesFromVec(
+      d, hn::And(local, hn::Set(di, static_cast<int32_t>(N - 1))));
+  V r = hn::TableLookupLanes(hn::LoadU(d, t), ix);
+  for (size_t k = 1; k < ntab; ++k) {
+    const M upper = hn::RebindMask(
+        d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
+    r = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, t + k * N), ix),
+                       r);
+  }
   return r;
 }
 
@@ -137,105 +189,107 @@ struct Outputs {
 
 /// Where one vector of results goes: consecutive quaternions from `offset`.
 struct ContiguousSink {
-  const Outputs& out;
+  const Outputs* outp;
   size_t offset;
-  bool swing_excess() const { return out.swing_excess != nullptr; }
-  bool twist_excess() const { return out.twist_excess != nullptr; }
-  bool clamped() const { return out.clamped != nullptr; }
+  bool swing_excess() const { return outp->swing_excess != nullptr; }
+  bool twist_excess() const { return outp->twist_excess != nullptr; }
+  bool clamped() const { return outp->clamped != nullptr; }
   HWY_INLINE void Status(VI bits) const {
     const DI di;
     const hn::Rebind<uint8_t, DI> du8;
-    hn::StoreU(hn::DemoteTo(du8, bits), du8, out.status + offset);
-  }
-  HWY_INLINE void SwingExcess(V v) const { hn::StoreU(v, D(), out.swing_excess + offset); }
-  HWY_INLINE void TwistExcess(V v) const { hn::StoreU(v, D(), out.twist_excess + offset); }
-  HWY_INLINE void Clamped(const Quat4& q) const {
-    hn::StoreInterleaved4(q.x, q.y, q.z, q.w, D(), out.clamped + 4 * offset);
-  }
-};
-
-/// Joint-major: lane l is frame f0 + l of one joint, element (f0 + l) J + j.
-struct StridedSink {
-  const Outputs& out;
-  size_t base;  // f0 J + j
-  VI index;     // l J
-  size_t stride;  // J
-  bool swing_excess() const { return out.swing_excess != nullptr; }
-  bool twist_excess() const { return out.twist_excess != nullptr; }
-  bool clamped() const { return out.clamped != nullptr; }
-  HWY_INLINE void Status(VI bits) const {
-    const DI di;
-    HWY_ALIGN int32_t b[16];
-    hn::Store(bits, di, b);
-    for (size_t l = 0; l < hn::Lanes(di); ++l) out.status[base + l * stride] = uint8_t(b[l]);
+    hn::StoreU(hn::DemoteTo(du8, bits), du8, outp->status + offset);
   }
   HWY_INLINE void SwingExcess(V v) const {
-    hn::ScatterIndex(v, D(), out.swing_excess + base, index);
+    hn::StoreU(v, D(), outp->swing_excess + offset);
   }
   HWY_INLINE void TwistExcess(V v) const {
-    hn::ScatterIndex(v, D(), out.twist_excess + base, index);
+    hn::StoreU(v, D(), outp->twist_excess + offset);
   }
   HWY_INLINE void Clamped(const Quat4& q) const {
-    const DI di;
-    const VI i4 = hn::ShiftLeft<2>(index);
-    float* o = out.clamped + 4 * base;
-    hn::ScatterIndex(q.x, D(), o, i4);
-    hn::ScatterIndex(q.y, D(), o + 1, i4);
-    hn::ScatterIndex(q.z, D(), o + 2, i4);
-    hn::ScatterIndex(q.w, D(), o + 3, i4);
-    (void)di;
+    hn::StoreInterleaved4(q.x, q.y, q.z, q.w, D(), outp->clamped + 4 * offset);
   }
 };
 
-/// Evaluates one vector of quaternions `q`, lane l of joint p's lane l.
-template <bool kUniform, class Sink>
-HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p,
-                               Quat4 q, Projection proj, const Sink& out) {
+/// The values one vector carries from stage to stage. The kernel runs each
+/// stage over a block of vectors before the next (EvaluateBlock), so that the
+/// long dependency chains of one vector (reciprocal square roots, then the
+/// three dependent table lookups of a polygon) overlap with those of the
+/// others instead of stalling the core.
+struct State {
+  Quat4 q_raw;  ///< the input as given
+  Quat4 qin;    ///< normalized (identity where invalid)
+  Quat4 qc;     ///< in the constraint frame, w >= 0
+  M invalid, renorm;
+  V s, r2;   ///< |(z, w)| and |(x, y)|^2 of q_c
+  V tz, tw;  ///< the twist quaternion (z, w)
+  M twist_out;
+  V hx, hy;        ///< meridian direction of a' (h, or (y, -x) at a half turn)
+  V ax2, ay2, az;  ///< a'
+  M swing_out;
+  V cx, cy, cz;  ///< the swing clamp point
+  V swing_excess_deg;
+};
+
+/// Stage 1: hygiene, the constraint frame, the twist verdict and a'.
+template <bool kUniform>
+HWY_INLINE void StageInput(const CompiledData& cd, const Params<kUniform>& p,
+                           Quat4 q, State& st) {
   const D d;
-  const DI di;
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
   const JointTable& jt = cd.joints;
 
   // 1. Hygiene. Fast path: every lane finite with a norm^2 far from
   // overflow and underflow; otherwise scale by the largest component first.
-  const Quat4 q_raw = q;
-  V n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+  st.q_raw = q;
+  V n2 = hn::MulAdd(
+      q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
   M invalid, renorm;
   V inv_n;    // 1 / |q|, 1 where invalid
   Quat4 qin;  // the normalized input (identity where invalid)
-  const M plain = hn::And(hn::Gt(n2, hn::Set(d, kMinNorm * kMinNorm)), hn::Lt(n2, hn::Set(d, 1e30f)));
+  const M plain = hn::And(hn::Gt(n2, hn::Set(d, kMinNorm * kMinNorm)),
+                          hn::Lt(n2, hn::Set(d, 1e30f)));
   if (HWY_LIKELY(hn::AllTrue(d, plain))) {
     invalid = hn::Not(plain);  // all false
     inv_n = RSqrt(d, n2);
-    // ||q| - 1| > tol  <=>  |n2 - 1| > tol (2 + tol) for n2 > 0, |q| = sqrt(n2).
+    // ||q| - 1| > tol  <=>  |n2 - 1| > tol (2 + tol) for n2 > 0, |q| =
+    // sqrt(n2).
     const V lo = hn::Set(d, (1.0f - kNormTolerance) * (1.0f - kNormTolerance));
     const V hi = hn::Set(d, (1.0f + kNormTolerance) * (1.0f + kNormTolerance));
     renorm = hn::Or(hn::Lt(n2, lo), hn::Gt(n2, hi));
-    qin = {hn::Mul(q.x, inv_n), hn::Mul(q.y, inv_n), hn::Mul(q.z, inv_n), hn::Mul(q.w, inv_n)};
+    qin = {hn::Mul(q.x, inv_n), hn::Mul(q.y, inv_n), hn::Mul(q.z, inv_n),
+           hn::Mul(q.w, inv_n)};
   } else {
     const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
                              hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
     const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
                         hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
-    const V safe_m = hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
+    const V safe_m =
+        hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
     const V inv_m = hn::Div(one, safe_m);
-    q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m), hn::Mul(q.w, inv_m)};
-    n2 = hn::MulAdd(q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+    q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m),
+         hn::Mul(q.w, inv_m)};
+    n2 = hn::MulAdd(
+        q.x, q.x,
+        hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
     const V nrm_scaled = hn::Sqrt(n2);
     const V norm = hn::Mul(nrm_scaled, safe_m);
-    invalid = hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
-    renorm = hn::AndNot(invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
+    invalid =
+        hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
+    renorm = hn::AndNot(invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)),
+                                        hn::Set(d, kNormTolerance)));
     inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
     qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
     qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
     qin.z = hn::IfThenZeroElse(invalid, hn::Mul(q.z, inv_n));
     qin.w = hn::IfThenElse(invalid, one, hn::Mul(q.w, inv_n));
   }
+  st.qin = qin;
+  st.invalid = invalid;
+  st.renorm = renorm;
 
   // 2. Into the constraint frame.
   Quat4 qc = qin;
-  const bool frames = p.NeedsFrames(cd);
-  if (frames) {
+  if (p.NeedsFrames(cd)) {
     const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
     const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
     qc = QMul(QMul(Conj(P), qin), C);
@@ -243,13 +297,14 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   const M flip = hn::Or(hn::Lt(qc.w, zero),
                         hn::And(hn::Eq(qc.w, zero), hn::Lt(qc.z, zero)));
   const V sign = hn::IfThenElseZero(flip, hn::Set(d, -0.0f));
-  qc = {hn::Xor(qc.x, sign), hn::Xor(qc.y, sign), hn::Xor(qc.z, sign), hn::Xor(qc.w, sign)};
+  qc = {hn::Xor(qc.x, sign), hn::Xor(qc.y, sign), hn::Xor(qc.z, sign),
+        hn::Xor(qc.w, sign)};
+  st.qc = qc;
 
   // 3. Twist.
   const V s2 = hn::MulAdd(qc.z, qc.z, hn::Mul(qc.w, qc.w));
   const M degenerate = hn::Lt(s2, hn::Set(d, 1e-36f));
   const V inv_s = RSqrt(d, hn::IfThenElse(degenerate, one, s2));
-  const V s = hn::Mul(s2, inv_s);
   const V tz = hn::IfThenZeroElse(degenerate, hn::Mul(qc.z, inv_s));
   const V tw = hn::IfThenElse(degenerate, one, hn::Mul(qc.w, inv_s));
   // h = t/2 in [-90, 90]: h >= h_min <=> sin(h - h_min) >= 0 and
@@ -257,26 +312,45 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   const V min_z = p.F(jt.min_z), min_w = p.F(jt.min_w);
   const V max_z = p.F(jt.max_z), max_w = p.F(jt.max_w);
   // t = 180 (t_w = 0) is also -180: inside a range that starts at -180.
-  const M twist_in = hn::Or(
-      hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
-              hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero)),
-      hn::And(hn::Eq(tw, zero), hn::Gt(p.F(jt.min_at_neg180), zero)));
-  const M twist_out = hn::AndNot(invalid, hn::Not(twist_in));
+  const M twist_in =
+      hn::Or(hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
+                     hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero)),
+             hn::And(hn::Eq(tw, zero), hn::Gt(p.F(jt.min_at_neg180), zero)));
+  st.twist_out = hn::AndNot(invalid, hn::Not(twist_in));
+  st.s = hn::Mul(s2, inv_s);
+  st.tz = tz;
+  st.tw = tw;
 
   // 4. Swing direction a' = (2h, az).
   const V r2 = hn::MulAdd(qc.x, qc.x, hn::Mul(qc.y, qc.y));
   V hx = hn::MulAdd(qc.x, qc.z, hn::Mul(qc.w, qc.y));
   V hy = hn::MulSub(qc.y, qc.z, hn::Mul(qc.w, qc.x));
-  const V az = hn::Sub(s2, r2);
-  const V ax2 = hn::Mul(two, hx), ay2 = hn::Mul(two, hy);
+  st.r2 = r2;
+  st.az = hn::Sub(s2, r2);
+  st.ax2 = hn::Mul(two, hx);
+  st.ay2 = hn::Mul(two, hy);
   // h is the meridian's direction: at a half turn a' = -z has none, and the
   // swing axis (x, y) gives it, h = (y, -x).
-  hx = hn::IfThenElse(degenerate, qc.y, hx);
-  hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
+  st.hx = hn::IfThenElse(degenerate, qc.y, hx);
+  st.hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
+}
 
-  // 5. Swing limit: inside mask and radial clamp point c.
+/// Stage 2: the swing verdict and the radial clamp point c (step 5), the
+/// swing excess, and NEAREST's replacement of c. `need_c`: some output
+/// (clamped rotation or excess) uses c.
+template <bool kUniform>
+HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
+                           Projection proj, bool need_c, bool need_excess,
+                           State& st) {
+  const D d;
+  const DI di;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
+  const JointTable& jt = cd.joints;
+  const V hx = st.hx, hy = st.hy, ax2 = st.ax2, ay2 = st.ay2, az = st.az;
+
   M swing_in = hn::FirstN(d, Lanes(d));  // none: all inside
   V cx = ax2, cy = ay2, cz = az;
+
   const VI kind = p.I(jt.swing_kind);
   if (p.NeedsKind(cd, kSwingPolygon)) {
     const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
@@ -287,62 +361,99 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
         hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
     VI bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
     bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
-    VI e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
-    for (int32_t k = 0; k < cd.max_walk; ++k) {
-      const V ex = hn::GatherIndex(d, cd.edges.ex.data(), e);
-      const V ey = hn::GatherIndex(d, cd.edges.ey.data(), e);
-      const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
-      e = hn::Add(e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
+    VI e =
+        hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+    V nx, ny, nz;
+    // One joint whose edges fit in a few vectors: the edge tables are read
+    // with in-register lookups (a gather costs about one cycle per lane).
+    size_t ntab = 0;
+    if constexpr (kUniform) {
+      const size_t span = static_cast<size_t>(jt.edge_span[p.j0]);
+      if (span <= kMaxTableVectors * Lanes(d))
+        ntab = (span + Lanes(d) - 1) / Lanes(d);
     }
-    const V nx = hn::GatherIndex(d, cd.edges.nx.data(), e);
-    const V ny = hn::GatherIndex(d, cd.edges.ny.data(), e);
-    const V nz = hn::GatherIndex(d, cd.edges.nz.data(), e);
+    if (ntab != 0) {
+      const int32_t base = jt.edge_base[p.j0];
+      e = hn::Sub(e, hn::Set(di, base));
+      const EdgeTable& et = cd.edges;
+      for (int32_t k = 0; k < cd.max_walk; ++k) {
+        const V ex = TableLookup(d, et.ex.data() + base, ntab, e);
+        const V ey = TableLookup(d, et.ey.data() + base, ntab, e);
+        const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
+        e = hn::Add(
+            e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
+      }
+      nx = TableLookup(d, et.nx.data() + base, ntab, e);
+      ny = TableLookup(d, et.ny.data() + base, ntab, e);
+      nz = TableLookup(d, et.nz.data() + base, ntab, e);
+    } else {
+      for (int32_t k = 0; k < cd.max_walk; ++k) {
+        const V ex = hn::GatherIndex(d, cd.edges.ex.data(), e);
+        const V ey = hn::GatherIndex(d, cd.edges.ey.data(), e);
+        const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
+        e = hn::Add(
+            e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
+      }
+      nx = hn::GatherIndex(d, cd.edges.nx.data(), e);
+      ny = hn::GatherIndex(d, cd.edges.ny.data(), e);
+      nz = hn::GatherIndex(d, cd.edges.nz.data(), e);
+    }
     const V dotn = hn::MulAdd(ax2, nx, hn::MulAdd(ay2, ny, hn::Mul(az, nz)));
     const M poly_in = hn::Ge(dotn, zero);
-    V px = hn::Mul(nz, hx), py = hn::Mul(nz, hy);
-    V pz = hn::Neg(hn::MulAdd(nx, hx, hn::Mul(ny, hy)));
-    const V pinv = RSqrt(d, hn::Max(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz))),
-                                    hn::Set(d, 1e-30f)));
-    const M is_poly = hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingPolygon)));
+    const M is_poly =
+        hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingPolygon)));
     swing_in = hn::Or(hn::And(is_poly, poly_in), hn::AndNot(is_poly, swing_in));
-    cx = hn::IfThenElse(is_poly, hn::Mul(px, pinv), cx);
-    cy = hn::IfThenElse(is_poly, hn::Mul(py, pinv), cy);
-    cz = hn::IfThenElse(is_poly, hn::Mul(pz, pinv), cz);
+    if (need_c) {
+      V px = hn::Mul(nz, hx), py = hn::Mul(nz, hy);
+      V pz = hn::Neg(hn::MulAdd(nx, hx, hn::Mul(ny, hy)));
+      const V pinv = RSqrt(
+          d, hn::Max(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz))),
+                     hn::Set(d, 1e-30f)));
+      cx = hn::IfThenElse(is_poly, hn::Mul(px, pinv), cx);
+      cy = hn::IfThenElse(is_poly, hn::Mul(py, pinv), cy);
+      cz = hn::IfThenElse(is_poly, hn::Mul(pz, pinv), cz);
+    }
   }
   if (p.NeedsKind(cd, kSwingEllipse)) {
     const V hn2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
     const M flat = hn::Eq(hn2, zero);
-    const V hinv = hn::Div(one, hn::Sqrt(hn::IfThenElse(flat, one, hn2)));
+    const V hinv = RSqrt(d, hn::IfThenElse(flat, one, hn2));
     const V ca = hn::IfThenElse(flat, one, hn::Mul(hx, hinv));
     const V sa = hn::IfThenZeroElse(flat, hn::Mul(hy, hinv));
-    const V psi = hn::Mul(two, Atan2Pos(d, hn::Sqrt(r2), s));
-    const V qe = hn::MulAdd(hn::Mul(ca, ca), p.F(jt.inv_a2), hn::Mul(hn::Mul(sa, sa), p.F(jt.inv_b2)));
+    const V psi = hn::Mul(two, Atan2Pos(d, SqrtFast(d, st.r2), st.s));
+    const V qe = hn::MulAdd(hn::Mul(ca, ca), p.F(jt.inv_a2),
+                            hn::Mul(hn::Mul(sa, sa), p.F(jt.inv_b2)));
     const M ell_in = hn::Le(hn::Mul(hn::Mul(psi, psi), qe), one);
-    const V f = hn::Div(one, hn::Sqrt(hn::IfThenElse(hn::Eq(qe, zero), one, qe)));
-    const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
-    const M is_ell = hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
+    const M is_ell =
+        hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
     swing_in = hn::Or(hn::And(is_ell, ell_in), hn::AndNot(is_ell, swing_in));
-    cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
-    cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
-    cz = hn::IfThenElse(is_ell, cf, cz);
+    if (need_c) {
+      const V f = RSqrt(d, hn::IfThenElse(hn::Eq(qe, zero), one, qe));
+      const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
+      cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
+      cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
+      cz = hn::IfThenElse(is_ell, cf, cz);
+    }
   }
-  const M swing_out = hn::AndNot(invalid, hn::Not(swing_in));
+  const M swing_out = hn::AndNot(st.invalid, hn::Not(swing_in));
+  st.swing_out = swing_out;
 
   // The excess is psi - f(alpha) for either projection: the angle from a'
   // to the radial point, computed before NEAREST moves c.
-  V swing_excess_deg = zero;
-  if (out.swing_excess()) {
+  st.swing_excess_deg = zero;
+  if (need_excess) {
     // Angle between a' and c: atan2(|a' x c|, a' . c).
     const V kx = hn::MulSub(ay2, cz, hn::Mul(az, cy));
     const V ky = hn::MulSub(az, cx, hn::Mul(ax2, cz));
     const V kz = hn::MulSub(ax2, cy, hn::Mul(ay2, cx));
-    const V cr = hn::Sqrt(hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
+    const V cr =
+        SqrtFast(d, hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
     const V dt = hn::MulAdd(ax2, cx, hn::MulAdd(ay2, cy, hn::Mul(az, cz)));
-    swing_excess_deg = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
+    st.swing_excess_deg = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
   }
 
   // NEAREST: the closest allowed direction replaces c (scalar, outside lanes).
-  if (proj == Projection::kNearest && !hn::AllFalse(d, swing_out)) {
+  if (need_c && proj == Projection::kNearest && !hn::AllFalse(d, swing_out)) {
     constexpr size_t kMax = 16;
     HWY_ALIGN float bx[kMax], by[kMax], bz[kMax], ox[kMax], oy[kMax], oz[kMax];
     HWY_ALIGN int32_t jj[kMax];
@@ -366,38 +477,89 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     }
     cx = hn::Load(d, ox), cy = hn::Load(d, oy), cz = hn::Load(d, oz);
   }
+  if (need_c) {
+    // Aim a hair inside: turn c toward z along its meridian by an angle b,
+    // c' = (c_xy (1 - b c_z / rho), c_z + b rho), rho = |c_xy| (unit to
+    // O(b^2)), so that the rounding of the output cannot leave it outside
+    // (the limit is star-shaped around z, so the meridian stays inside).
+    const V rho2 = hn::MulAdd(cx, cx, hn::Mul(cy, cy));
+    const M far = hn::Gt(rho2, hn::Set(d, 1e-12f));
+    const V inv_rho = RSqrt(d, hn::IfThenElse(far, rho2, one));
+    const V rho = hn::Mul(rho2, inv_rho);
+    const V b = hn::IfThenElseZero(far, hn::Set(d, kInwardBias));
+    const V scale = hn::NegMulAdd(hn::Mul(b, cz), inv_rho, one);
+    cx = hn::Mul(cx, scale);
+    cy = hn::Mul(cy, scale);
+    cz = hn::MulAdd(b, rho, cz);
+  }
+  st.cx = cx;
+  st.cy = cy;
+  st.cz = cz;
+}
+
+/// Stage 3: the twist end and excess, the status byte, and the clamped
+/// rotation (step 6).
+template <bool kUniform, class Sink>
+HWY_INLINE void StageOutput(const CompiledData& cd, const Params<kUniform>& p,
+                            const State& st, const Sink& out) {
+  const D d;
+  const DI di;
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
+  const JointTable& jt = cd.joints;
+  const V tz = st.tz, tw = st.tw;
+  const M twist_out = st.twist_out, swing_out = st.swing_out;
+  const M invalid = st.invalid, renorm = st.renorm;
 
   // Twist end and excess.
-  const V ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
-  const V st = hn::Mul(two, hn::Mul(tw, tz));
-  const V max_c = p.F(jt.max_c), max_s = p.F(jt.max_s);
-  const V min_c = p.F(jt.min_c), min_s = p.F(jt.min_s);
-  const V dot_max = hn::MulAdd(ct, max_c, hn::Mul(st, max_s));
-  const V dot_min = hn::MulAdd(ct, min_c, hn::Mul(st, min_s));
-  const M to_max = hn::Or(hn::Gt(dot_max, dot_min),
-                          hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
+  M to_max = hn::FirstN(d, 0);
+  V max_c = zero, max_s = zero, min_c = zero, min_s = zero;
+  V ct = zero, st2 = zero;
+  if (out.twist_excess() || out.clamped()) {
+    ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
+    st2 = hn::Mul(two, hn::Mul(tw, tz));
+    max_c = p.F(jt.max_c), max_s = p.F(jt.max_s);
+    min_c = p.F(jt.min_c), min_s = p.F(jt.min_s);
+    const V dot_max = hn::MulAdd(ct, max_c, hn::Mul(st2, max_s));
+    const V dot_min = hn::MulAdd(ct, min_c, hn::Mul(st2, min_s));
+    to_max = hn::Or(
+        hn::Gt(dot_max, dot_min),
+        hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
+  }
 
   if (out.twist_excess()) {
     const V end_c = hn::IfThenElse(to_max, max_c, min_c);
     const V end_s = hn::IfThenElse(to_max, max_s, min_s);
-    const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st, end_c)));
-    const V dt = hn::MulAdd(ct, end_c, hn::Mul(st, end_s));
+    const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st2, end_c)));
+    const V dt = hn::MulAdd(ct, end_c, hn::Mul(st2, end_s));
     const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
     out.TwistExcess(hn::IfThenElseZero(twist_out, ang));
   }
-  if (out.swing_excess()) out.SwingExcess(hn::IfThenElseZero(swing_out, swing_excess_deg));
+  if (out.swing_excess())
+    out.SwingExcess(hn::IfThenElseZero(swing_out, st.swing_excess_deg));
 
   // Status byte.
-  VI st_bits = hn::IfThenElseZero(hn::RebindMask(di, swing_out), hn::Set(di, kStatusSwingOutside));
-  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, twist_out), hn::Set(di, kStatusTwistOutside)));
-  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, renorm), hn::Set(di, kStatusRenormalized)));
-  st_bits = hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, invalid), hn::Set(di, kStatusInvalidInput)));
+  VI st_bits = hn::IfThenElseZero(hn::RebindMask(di, swing_out),
+                                  hn::Set(di, kStatusSwingOutside));
+  st_bits =
+      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, twist_out),
+                                         hn::Set(di, kStatusTwistOutside)));
+  st_bits =
+      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, renorm),
+                                         hn::Set(di, kStatusRenormalized)));
+  st_bits =
+      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, invalid),
+                                         hn::Set(di, kStatusInvalidInput)));
   out.Status(st_bits);
 
   if (!out.clamped()) return;
+  const Quat4& qin = st.qin;
+  const Quat4& qc = st.qc;
+  const V cx = st.cx, cy = st.cy, cz = st.cz;
   // Inside: the input itself, renormalized only when flagged.
-  Quat4 res{hn::IfThenElse(renorm, qin.x, q_raw.x), hn::IfThenElse(renorm, qin.y, q_raw.y),
-            hn::IfThenElse(renorm, qin.z, q_raw.z), hn::IfThenElse(renorm, qin.w, q_raw.w)};
+  Quat4 res{hn::IfThenElse(renorm, qin.x, st.q_raw.x),
+            hn::IfThenElse(renorm, qin.y, st.q_raw.y),
+            hn::IfThenElse(renorm, qin.z, st.q_raw.z),
+            hn::IfThenElse(renorm, qin.w, st.q_raw.w)};
   const M any_out = hn::Or(swing_out, twist_out);
   if (!hn::AllFalse(d, any_out)) {
     // The input's swing = q_c twist^-1 = (t_w x - t_z y, t_w y + t_z x, 0, s).
@@ -406,24 +568,31 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
     V sw = hn::MulAdd(qc.w, tw, hn::Mul(qc.z, tz));
     // The clamped swing: the direct rotation z -> c, (-c_y, c_x, 0, 1 + c_z).
     const V ncw = hn::Add(one, cz);
-    const V ninv = RSqrt(d, hn::Max(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw))),
-                                    hn::Set(d, 1e-30f)));
+    const V ninv = RSqrt(
+        d, hn::Max(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw))),
+                   hn::Set(d, 1e-30f)));
     sx = hn::IfThenElse(swing_out, hn::Mul(hn::Neg(cy), ninv), sx);
     sy = hn::IfThenElse(swing_out, hn::Mul(cx, ninv), sy);
     sw = hn::IfThenElse(swing_out, hn::Mul(ncw, ninv), sw);
-    const V tz2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, max_z, min_z), tz);
-    const V tw2 = hn::IfThenElse(twist_out, hn::IfThenElse(to_max, max_w, min_w), tw);
+    const V tz2 = hn::IfThenElse(
+        twist_out,
+        hn::IfThenElse(to_max, p.F(jt.clamp_max_z), p.F(jt.clamp_min_z)), tz);
+    const V tw2 = hn::IfThenElse(
+        twist_out,
+        hn::IfThenElse(to_max, p.F(jt.clamp_max_w), p.F(jt.clamp_min_w)), tw);
     // swing' twist' with twist' = (0, 0, t_z', t_w').
-    Quat4 r{hn::MulAdd(sx, tw2, hn::Mul(sy, tz2)), hn::MulSub(sy, tw2, hn::Mul(sx, tz2)),
-            hn::Mul(sw, tz2), hn::Mul(sw, tw2)};
-    const V rn = RSqrt(d, hn::MulAdd(r.x, r.x, hn::MulAdd(r.y, r.y, hn::MulAdd(r.z, r.z, hn::Mul(r.w, r.w)))));
-    r = {hn::Mul(r.x, rn), hn::Mul(r.y, rn), hn::Mul(r.z, rn), hn::Mul(r.w, rn)};
-    if (frames) {
+    Quat4 r{hn::MulAdd(sx, tw2, hn::Mul(sy, tz2)),
+            hn::MulSub(sy, tw2, hn::Mul(sx, tz2)), hn::Mul(sw, tz2),
+            hn::Mul(sw, tw2)};
+    // Both factors are unit (to ~1e-7), so r is: no renormalization.
+    if (p.NeedsFrames(cd)) {
       const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
       const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
       r = QMul(QMul(P, r), Conj(C));
     }
-    const V dq = hn::MulAdd(r.x, qin.x, hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
+    const V dq = hn::MulAdd(
+        r.x, qin.x,
+        hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
     const V rs = hn::IfThenElseZero(hn::Lt(dq, zero), hn::Set(d, -0.0f));
     res.x = hn::IfThenElse(any_out, hn::Xor(r.x, rs), res.x);
     res.y = hn::IfThenElse(any_out, hn::Xor(r.y, rs), res.y);
@@ -439,38 +608,113 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd, const Params<kUniform>& p
   out.Clamped(res);
 }
 
+/// Evaluates kB vectors, stage by stage: vector b is quaternions `q[b]` of
+/// joints `p[b]`, its results go to `out[b]`.
+template <size_t kB, bool kUniform, class Sink>
+HWY_INLINE void EvaluateBlock(const CompiledData& cd, const Params<kUniform>* p,
+                              const Quat4* q, Projection proj,
+                              const Sink* out) {
+  State st[kB];
+  const bool need_excess = out[0].swing_excess();
+  const bool need_c = need_excess || out[0].clamped();
+  for (size_t b = 0; b < kB; ++b) StageInput<kUniform>(cd, p[b], q[b], st[b]);
+  for (size_t b = 0; b < kB; ++b)
+    StageSwing<kUniform>(cd, p[b], proj, need_c, need_excess, st[b]);
+  for (size_t b = 0; b < kB; ++b)
+    StageOutput<kUniform>(cd, p[b], st[b], out[b]);
+}
+
+/// Evaluates one vector of quaternions `q`, lane l of joint p's lane l.
+template <bool kUniform, class Sink>
+HWY_INLINE void EvaluateVector(const CompiledData& cd,
+                               const Params<kUniform>& p, Quat4 q,
+                               Projection proj, const Sink& out) {
+  EvaluateBlock<1, kUniform, Sink>(cd, &p, &q, proj, &out);
+}
+
 template <bool kUniform>
-HWY_INLINE void EvaluateContiguous(const CompiledData& cd, const Params<kUniform>& p,
-                                   const float* HWY_RESTRICT in, Projection proj,
-                                   const Outputs& out, size_t offset) {
+HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
+                                   const Params<kUniform>& p,
+                                   const float* HWY_RESTRICT in,
+                                   Projection proj, const Outputs& out,
+                                   size_t offset) {
   Quat4 q;
   hn::LoadInterleaved4(D(), in, q.x, q.y, q.z, q.w);
-  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink{out, offset});
+  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink{&out, offset});
 }
 
 /// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its
-/// joint's limit (broadcast, no parameter gathers); the quaternions are
-/// gathered with stride 4 J and the results scattered back.
-void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in, size_t f0,
-                        Projection proj, const Outputs& out) {
+/// joint's limit (broadcast, no parameter gathers). The quaternions are
+/// transposed through a stack buffer, kJointChunk joints at a time: frame l
+/// joint j goes to slot j Lanes + l with one 16-byte copy, so that each
+/// joint's vector loads contiguously (a gather costs about one cycle per
+/// lane, a copy a fraction); the results go back the same way.
+constexpr size_t kJointChunk = 32;
+
+void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
+                        size_t f0, Projection proj, const Outputs& out) {
   const D d;
   const DI di;
+  const size_t N = hn::Lanes(d);
   const size_t J = cd.joint_count;
-  const VI idx = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(J)));
-  const VI idx4 = hn::ShiftLeft<2>(idx);
-  for (size_t j = 0; j < J; ++j) {
-    const Params<true> p{d, di, static_cast<int32_t>(j), hn::Zero(di)};
-    const size_t base = f0 * J + j;
-    const float* src = in + 4 * base;
-    Quat4 q{hn::GatherIndex(d, src, idx4), hn::GatherIndex(d, src + 1, idx4),
-            hn::GatherIndex(d, src + 2, idx4), hn::GatherIndex(d, src + 3, idx4)};
-    EvaluateVector<true>(cd, p, q, proj, StridedSink{out, base, idx, J});
+  constexpr size_t kMaxN = 16;
+  HWY_ALIGN float qbuf[kJointChunk * kMaxN * 4];
+  HWY_ALIGN float cbuf[kJointChunk * kMaxN * 4];
+  HWY_ALIGN float sbuf[kJointChunk * kMaxN], tbuf[kJointChunk * kMaxN];
+  HWY_ALIGN uint8_t stbuf[kJointChunk * kMaxN];
+  const Outputs scratch{stbuf, out.swing_excess ? sbuf : nullptr,
+                        out.twist_excess ? tbuf : nullptr,
+                        out.clamped ? cbuf : nullptr};
+  for (size_t j0 = 0; j0 < J; j0 += kJointChunk) {
+    const size_t nj = J - j0 < kJointChunk ? J - j0 : kJointChunk;
+    for (size_t l = 0; l < N; ++l) {
+      const float* src = in + 4 * ((f0 + l) * J + j0);
+      for (size_t j = 0; j < nj; ++j)
+        std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
+    }
+    const auto load = [&](size_t j, Params<true>& p, Quat4& q,
+                          ContiguousSink& sink) {
+      p = Params<true>{d, di, static_cast<int32_t>(j0 + j), hn::Zero(di)};
+      hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
+      sink = ContiguousSink{&scratch, j * N};
+    };
+    size_t j = 0;
+    for (; j + kBlock <= nj; j += kBlock) {
+      Params<true> p[kBlock];
+      Quat4 q[kBlock];
+      ContiguousSink sink[kBlock] = {};
+      for (size_t b = 0; b < kBlock; ++b) load(j + b, p[b], q[b], sink[b]);
+      EvaluateBlock<kBlock, true, ContiguousSink>(cd, p, q, proj, sink);
+    }
+    for (; j < nj; ++j) {
+      Params<true> p;
+      Quat4 q;
+      ContiguousSink sink{&scratch, 0};
+      load(j, p, q, sink);
+      EvaluateBlock<1, true, ContiguousSink>(cd, &p, &q, proj, &sink);
+    }
+    for (size_t l = 0; l < N; ++l) {
+      const size_t o = (f0 + l) * J + j0;
+      for (size_t k = 0; k < nj; ++k) out.status[o + k] = stbuf[k * N + l];
+      if (out.clamped) {
+        for (size_t k = 0; k < nj; ++k)
+          std::memcpy(out.clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
+      }
+      if (out.swing_excess) {
+        for (size_t k = 0; k < nj; ++k)
+          out.swing_excess[o + k] = sbuf[k * N + l];
+      }
+      if (out.twist_excess) {
+        for (size_t k = 0; k < nj; ++k)
+          out.twist_excess[o + k] = tbuf[k * N + l];
+      }
+    }
   }
 }
 
 template <bool kUniform>
-void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t count,
-                 Projection proj, const Outputs& out) {
+void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
+                 size_t count, Projection proj, const Outputs& out) {
   const D d;
   const DI di;
   const size_t N = hn::Lanes(d);
@@ -482,13 +726,29 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t co
   const VI advance = hn::Set(di, static_cast<int32_t>(N % J));
   const VI jv = hn::Set(di, J);
 
-  size_t i = 0;
-  for (; i + N <= count; i += N) {
-    EvaluateContiguous<kUniform>(cd, p, in + 4 * i, proj, out, i);
+  const auto advance_joints = [&] {
     if constexpr (!kUniform) {
       VI next = hn::Add(p.jidx, advance);
       p.jidx = hn::IfThenElse(hn::Lt(next, jv), next, hn::Sub(next, jv));
     }
+  };
+  size_t i = 0;
+  for (; i + kBlock * N <= count; i += kBlock * N) {
+    Params<kUniform> pb[kBlock];
+    Quat4 q[kBlock];
+    ContiguousSink sink[kBlock] = {};
+    for (size_t b = 0; b < kBlock; ++b) {
+      pb[b] = p;
+      advance_joints();
+      hn::LoadInterleaved4(d, in + 4 * (i + b * N), q[b].x, q[b].y, q[b].z,
+                           q[b].w);
+      sink[b] = ContiguousSink{&out, i + b * N};
+    }
+    EvaluateBlock<kBlock, kUniform, ContiguousSink>(cd, pb, q, proj, sink);
+  }
+  for (; i + N <= count; i += N) {
+    EvaluateContiguous<kUniform>(cd, p, in + 4 * i, proj, out, i);
+    advance_joints();
   }
   if (i == count) return;
   // The tail: through small buffers padded with identity quaternions.
@@ -506,9 +766,12 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in, size_t co
                out.twist_excess ? tbuf : nullptr, out.clamped ? cbuf : nullptr};
   EvaluateContiguous<kUniform>(cd, p, qbuf, proj, tail, 0);
   std::memcpy(out.status + i, stbuf, rem);
-  if (out.swing_excess) std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
-  if (out.twist_excess) std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
-  if (out.clamped) std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
+  if (out.swing_excess)
+    std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
+  if (out.twist_excess)
+    std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
+  if (out.clamped)
+    std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
 }
 
 void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
@@ -529,7 +792,8 @@ void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
     for (; f + N <= frames; f += N) EvaluateJointMajor(cd, in, f, proj, out);
   }
   if (f < frames) {
-    const Outputs rest{status + f * J, swing_excess ? swing_excess + f * J : nullptr,
+    const Outputs rest{status + f * J,
+                       swing_excess ? swing_excess + f * J : nullptr,
                        twist_excess ? twist_excess + f * J : nullptr,
                        clamped ? clamped + 4 * f * J : nullptr};
     EvaluateAll<false>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);

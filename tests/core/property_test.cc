@@ -3,7 +3,9 @@
 // outputs, NEAREST never farther than RADIAL, and output options that do not
 // change the answer.
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <random>
 
 #include "gtest/gtest.h"
 #include "test_support.h"
@@ -66,6 +68,119 @@ TEST_P(PropertyTest, ClampIsIdempotentAndItsOutputIsValid) {
     }
   }
   EXPECT_EQ(failures, 0u);
+}
+
+/// Anatomical limits (convex-ish polygons, ellipses down to 10 degrees,
+/// twist ranges, joint frames), as a skeleton's: 6 joints.
+LimitSetSpec AnatomicalSet() {
+  LimitSetSpec s;
+  s.name = "anatomical";
+  auto polygon = [](std::vector<KeyOrientation> v) {
+    return SwingPolygon{std::move(v)};
+  };
+  JointLimitSpec shoulder{
+      "shoulder",
+      {},
+      {},
+      polygon({{95, 0}, {120, 60}, {80, 140}, {40, 200}, {30, 270}, {60, 320}}),
+      TwistRange{-60, 90}};
+  JointLimitSpec elbow{
+      "elbow", {}, {}, SwingEllipse{10, 145}, TwistRange{-80, 80}};
+  JointLimitSpec wrist{
+      "wrist", {}, {}, SwingEllipse{70, 25}, TwistRange{-5, 5}};
+  // Hip and knee with frames: 30 degrees about x, and 90 about y.
+  JointLimitSpec hip{"hip",
+                     {0.258819f, 0, 0, 0.9659258f},
+                     {},
+                     polygon({{120, 0}, {90, 90}, {30, 180}, {45, 270}}),
+                     TwistRange{-40, 45}};
+  JointLimitSpec knee{"knee",
+                      {},
+                      {0, 0.7071068f, 0, 0.7071068f},
+                      SwingEllipse{140, 5},
+                      TwistRange{-10, 10}};
+  JointLimitSpec neck{"neck",
+                      {0, 0, 0.3826834f, 0.9238795f},
+                      {0.2588190f, 0, 0, 0.9659258f},
+                      polygon({{50, 10}, {45, 100}, {60, 190}, {45, 280}}),
+                      TwistRange{-70, 70}};
+  s.joints = {shoulder, elbow, wrist, hip, knee, neck};
+  return s;
+}
+
+/// What a client re-checking a clamped rotation sees: the part that was
+/// clamped (swing, twist) is inside, exactly, not just within rounding. The
+/// kernel aims a hair inside (kernel.cc, kInwardBias; the clamp ends in
+/// compile.cc) so that float rounding of the output cannot leave it outside.
+/// Without the aim, 57% of these clamped parts re-check outside (by ~1e-6
+/// degrees). With it, anatomical limits leave at most 1 in 2000 outside:
+/// the kernel's own verdict error (~1e-5 degrees where the boundary is
+/// steep against the meridian, as the 10 x 145 degree elbow ellipse) can
+/// still exceed the aim, which stays below the 1e-4 degree accuracy budget.
+/// On the random (often steep, zig-zag) polygons the share is printed.
+TEST_P(PropertyTest, AClampedPartRechecksInside) {
+  ScopedFastPath path(GetParam());
+  std::mt19937_64 rng(77);
+  const LimitSetSpec spec = AnatomicalSet();
+  const auto set = *CompiledLimitSet::Compile(spec);
+  const size_t J = spec.joints.size();
+  size_t clamped = 0, failures = 0;
+  std::string examples;
+  for (int round = 0; round < 4; ++round) {
+    const size_t frames = 4000;
+    const std::vector<float> in = RandomBatch(rng, spec, frames);
+    for (Projection p : kProjections) {
+      const BatchResult once = RunBatch(*set, in, frames, p);
+      const BatchResult again = RunBatch(*set, once.clamped, frames, p);
+      for (size_t e = 0; e < frames * J; ++e) {
+        const uint8_t was = once.status[e] & kStatusOutside;
+        if (!was || (once.status[e] & kStatusInvalidInput)) continue;
+        const JointLimitSpec& j = spec.joints[e % J];
+        if (ref::Evaluate(j, ToDouble(&in[4 * e]), p).psi_deg >=
+            180.0 - kHalfTurnBandDeg)
+          continue;
+        ++clamped;
+        if ((again.status[e] & was) && ++failures <= 3) {
+          const ref::Result r =
+              ref::Evaluate(j, ToDouble(&once.clamped[4 * e]), p);
+          examples +=
+              "\n  joint " + Describe(j) + " input " + Describe(&in[4 * e]) +
+              " clamped to " + Describe(&once.clamped[4 * e]) + " (status " +
+              std::to_string(was) + ") re-checks with status " +
+              std::to_string(again.status[e]) + "; reference swing distance " +
+              std::to_string(r.swing_distance_deg) + ", twist distance " +
+              std::to_string(r.twist_distance_deg) + " deg";
+        }
+      }
+    }
+  }
+  EXPECT_GT(clamped, 10000u);  // the property was exercised
+  std::printf(
+      "[ re-check ] anatomical limits: %zu of %zu clamped parts re-check "
+      "outside\n",
+      failures, clamped);
+  EXPECT_LE(failures, clamped / 2000)
+      << "of " << clamped << " clamped rotations" << examples;
+
+  // The random limit sets: counted, printed, not asserted.
+  size_t random_clamped = 0, random_outside = 0;
+  for (const RandomCase& c : RandomCases()) {
+    const size_t joints = c.spec.joints.size();
+    for (Projection p : kProjections) {
+      const BatchResult once = RunBatch(*c.set, c.in, c.frames, p);
+      const BatchResult again = RunBatch(*c.set, once.clamped, c.frames, p);
+      for (size_t e = 0; e < c.frames * joints; ++e) {
+        const uint8_t was = once.status[e] & kStatusOutside;
+        if (!was || (once.status[e] & kStatusInvalidInput)) continue;
+        ++random_clamped;
+        random_outside += (again.status[e] & was) != 0;
+      }
+    }
+  }
+  std::printf(
+      "[ re-check ] random limit sets: %zu of %zu clamped parts re-check "
+      "outside\n",
+      random_outside, random_clamped);
 }
 
 TEST_P(PropertyTest, ValidInputsComeBackUnchanged) {
