@@ -195,12 +195,13 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("BM_ExactClampScalar/" + s).c_str(), BM_ExactClampScalar, s)->UseRealTime();
   }
   benchmark::RegisterBenchmark("BM_Frame30PerJoint", BM_Frame30PerJoint)->UseRealTime();
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  // Before Initialize, which removes the flags it knows from argv.
   bool json = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strstr(argv[i], "--benchmark_format=json")) json = true;
   }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   if (json) {
     RatioReporter<benchmark::JSONReporter> r;
     benchmark::RunSpecifiedBenchmarks(&r);

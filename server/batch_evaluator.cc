@@ -9,6 +9,16 @@
 #include "server/names.h"
 
 namespace jointlimits::server {
+namespace {
+
+/// `n` elements appended to the (cleared) field without a zero fill: for
+/// arrays that Evaluate writes in full.
+float* Uninitialized(google::protobuf::RepeatedField<float>* field, size_t n) {
+  field->Reserve(static_cast<int>(n));
+  return field->AddNAlreadyReserved(static_cast<int>(n));
+}
+
+}  // namespace
 
 absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
                            const v1::FrameBatch& batch, v1::FrameResult* result,
@@ -51,14 +61,11 @@ absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
   EvalOutput out;
   out.status = reinterpret_cast<uint8_t*>(status->data());
   if (batch.report_excess()) {
-    result->mutable_swing_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
-    result->mutable_twist_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
-    out.swing_excess_deg = result->mutable_swing_excess_deg()->mutable_data();
-    out.twist_excess_deg = result->mutable_twist_excess_deg()->mutable_data();
+    out.swing_excess_deg = Uninitialized(result->mutable_swing_excess_deg(), quats);
+    out.twist_excess_deg = Uninitialized(result->mutable_twist_excess_deg(), quats);
   }
   if (batch.clamp()) {
-    result->mutable_rotations()->Resize(static_cast<int>(quats * 4), 0.0f);
-    out.clamped = result->mutable_rotations()->mutable_data();
+    out.clamped = Uninitialized(result->mutable_rotations(), quats * 4);
   }
   EvalInput in;
   in.rotations = batch.rotations().data();

@@ -1,9 +1,15 @@
 // jointlimits-server: holds named joint-limit sets in a durable store and
 // checks and clamps streams of pose frames against them over gRPC.
+#include "absl/synchronization/mutex.h"
 #include "server/flags.h"
 #include "server/server_app.h"
 
 int main(int argc, char** argv) {
+#ifdef NDEBUG
+  // Debian's libabsl is built without NDEBUG: every absl::Mutex::Lock in the
+  // process (gRPC's included) would record lock order for deadlock detection.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
+#endif
   // Before any thread exists, so that every thread inherits the mask.
   jointlimits::server::BlockStopSignals();
   jointlimits::server::ServerFlags flags;

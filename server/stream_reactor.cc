@@ -34,6 +34,7 @@ StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
       new StreamReactor(context, registry, tracker, auth, limits));
   stream->self_ = stream;
   std::optional<grpc::Status> finish;
+  PendingOps ops;
   absl::Status auth_status;
   if (auth != nullptr) {
     stream->auth_generation_ = auth->generation();
@@ -42,7 +43,7 @@ StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
     auth_status = principal.status();
   }
   {
-    absl::MutexLock lock(&stream->mu_);
+    std::lock_guard<std::mutex> lock(stream->mu_);
     if (!state->loaded()) {
       stream->finished_ = true;
       finish = grpc::Status(grpc::StatusCode::UNAVAILABLE,
@@ -66,12 +67,13 @@ StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
                                         "(--max-streams); retry later"));
           break;
         case StreamTracker::AddResult::kAdded:
-          stream->MaybeStartReadLocked();
+          stream->MaybeStartReadLocked(&ops);
           break;
       }
     }
   }
   StreamReactor* raw = stream.get();
+  raw->StartPending(ops);
   raw->FinishWith(std::move(finish));
   return raw;
 }
@@ -84,7 +86,7 @@ StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
       auth_(auth),
       limits_(limits),
       cache_(registry) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   for (size_t i = 0; i < kPipelineDepth; ++i) {
     free_.push_back(std::make_unique<v1::FrameResult>());
   }
@@ -101,7 +103,7 @@ absl::Status StreamReactor::RecheckToken() {
 void StreamReactor::Drain() {
   std::optional<grpc::Status> finish;
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     draining_ = true;
     finish = MaybeFinishLocked();
   }
@@ -112,7 +114,7 @@ void StreamReactor::OnReadDone(bool ok) {
   std::unique_ptr<v1::FrameResult> result;
   std::optional<grpc::Status> finish;
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     reading_ = false;
     if (!ok) reads_done_ = true;
     if (!ok || finished_ || broken_) {
@@ -130,7 +132,7 @@ void StreamReactor::OnReadDone(bool ok) {
   if (absl::Status auth = RecheckToken(); !auth.ok()) {
     // The batch just read is not evaluated; those before are answered.
     {
-      absl::MutexLock lock(&mu_);
+      std::lock_guard<std::mutex> lock(mu_);
       evaluating_ = false;
       Recycle(std::move(result));
       auth_failure_ = ToGrpcStatus(auth);
@@ -141,6 +143,7 @@ void StreamReactor::OnReadDone(bool ok) {
   }
 
   // One snapshot for the whole batch: it is evaluated against one version.
+  PendingOps ops;
   const absl::Status status =
       EvaluateBatch(cache_.Get(), request_, result.get(), limits_);
   if (!status.ok()) {
@@ -149,7 +152,7 @@ void StreamReactor::OnReadDone(bool ok) {
   }
 
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     if (last_set_ != request_.limit_set()) last_set_ = request_.limit_set();
     if (request_.rotations().Capacity() > kMaxRetainedElements) {
       v1::FrameBatch().Swap(&request_);
@@ -158,31 +161,34 @@ void StreamReactor::OnReadDone(bool ok) {
     ++batches_;
     if (!status.ok()) ++rejected_;
     to_write_.push_back(std::move(result));
-    MaybeStartWriteLocked();
-    MaybeStartReadLocked();
+    MaybeStartWriteLocked(&ops);
+    MaybeStartReadLocked(&ops);
     finish = MaybeFinishLocked();
   }
+  StartPending(ops);
   FinishWith(std::move(finish));
 }
 
 void StreamReactor::OnWriteDone(bool ok) {
   std::optional<grpc::Status> finish;
+  PendingOps ops;
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     writing_ = false;
     Recycle(std::move(in_write_));
     if (!ok) broken_ = true;
-    MaybeStartWriteLocked();
-    MaybeStartReadLocked();
+    MaybeStartWriteLocked(&ops);
+    MaybeStartReadLocked(&ops);
     finish = MaybeFinishLocked();
   }
+  StartPending(ops);
   FinishWith(std::move(finish));
 }
 
 void StreamReactor::OnCancel() {
   std::optional<grpc::Status> finish;
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     broken_ = true;
     finish = MaybeFinishLocked();
   }
@@ -192,7 +198,7 @@ void StreamReactor::OnCancel() {
 void StreamReactor::OnDone() {
   tracker_->Remove(this);
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     spdlog::debug("stream done: method={} peer={} batches={} rejected={}",
                   kStreamMethod, peer_, batches_, rejected_);
   }
@@ -200,21 +206,31 @@ void StreamReactor::OnDone() {
   std::shared_ptr<StreamReactor> self = std::move(self_);
 }
 
-void StreamReactor::MaybeStartReadLocked() {
+void StreamReactor::StartPending(const PendingOps& ops) {
+  // After mu_ is released: StartWrite and StartRead run deep into gRPC, and
+  // the reaction on the other thread would wait for mu_ meanwhile.
+  if (ops.write != nullptr) StartWrite(ops.write, ops.options);
+  if (ops.read) StartRead(&request_);
+}
+
+void StreamReactor::MaybeStartReadLocked(PendingOps* ops) {
   if (reading_ || evaluating_ || reads_done_ || draining_ || broken_ ||
       finished_ || auth_failure_.has_value() || free_.empty()) {
     return;
   }
   reading_ = true;
-  StartRead(&request_);
+  ops->read = true;
 }
 
-void StreamReactor::MaybeStartWriteLocked() {
+void StreamReactor::MaybeStartWriteLocked(PendingOps* ops) {
   if (writing_ || to_write_.empty() || broken_ || finished_) return;
   in_write_ = std::move(to_write_.front());
   to_write_.pop_front();
   writing_ = true;
-  StartWrite(in_write_.get());
+  ops->write = in_write_.get();
+  // More results wait behind this one: gRPC may hold it and send it with the
+  // next; the last of a burst goes without the hint and flushes.
+  if (!to_write_.empty()) ops->options.set_buffer_hint();
 }
 
 std::optional<grpc::Status> StreamReactor::MaybeFinishLocked() {
@@ -247,7 +263,7 @@ void StreamReactor::FinishWith(std::optional<grpc::Status> status) {
   if (!status->ok()) {
     std::string set;
     {
-      absl::MutexLock lock(&mu_);
+      std::lock_guard<std::mutex> lock(mu_);
       set = last_set_;
     }
     LogCall(peer_, kStreamMethod, set,

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,8 +69,15 @@ class StreamReactor final
   /// token file changed since the last check).
   absl::Status RecheckToken();
 
-  void MaybeStartReadLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void MaybeStartWriteLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  /// What a reaction starts once it has released mu_.
+  struct PendingOps {
+    const v1::FrameResult* write = nullptr;
+    grpc::WriteOptions options;
+    bool read = false;
+  };
+  void MaybeStartReadLocked(PendingOps* ops) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void MaybeStartWriteLocked(PendingOps* ops) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void StartPending(const PendingOps& ops);
   /// Decides whether to finish now; the caller calls FinishWith() after
   /// unlocking.
   std::optional<grpc::Status> MaybeFinishLocked()
@@ -94,7 +102,9 @@ class StreamReactor final
   std::optional<std::string> authorization_;
   uint64_t auth_generation_ = 0;
 
-  absl::Mutex mu_;
+  /// std::mutex, not absl::Mutex: Debian's absl spins and runs debug-only
+  /// bookkeeping on every Lock; both reactions meet here on one core.
+  std::mutex mu_;
   std::vector<std::unique_ptr<v1::FrameResult>> free_ ABSL_GUARDED_BY(mu_);
   std::deque<std::unique_ptr<v1::FrameResult>> to_write_ ABSL_GUARDED_BY(mu_);
   std::unique_ptr<v1::FrameResult> in_write_ ABSL_GUARDED_BY(mu_);

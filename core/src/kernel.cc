@@ -195,7 +195,6 @@ struct ContiguousSink {
   bool twist_excess() const { return outp->twist_excess != nullptr; }
   bool clamped() const { return outp->clamped != nullptr; }
   HWY_INLINE void Status(VI bits) const {
-    const DI di;
     const hn::Rebind<uint8_t, DI> du8;
     hn::StoreU(hn::DemoteTo(du8, bits), du8, outp->status + offset);
   }
