@@ -61,6 +61,8 @@ constexpr size_t kMaxJointMajorJoints = 1 << 20;
 /// twist: the clamp ends in JointTable): a few float roundings of a unit
 /// quaternion, so that a clamped rotation re-checks inside.
 constexpr float kInwardBias = 1e-6f;
+/// How far ahead of the kernel the input is prefetched.
+constexpr size_t kPrefetchBytes = 2048;
 /// Vectors per block: each stage runs over a block before the next.
 constexpr size_t kBlock = 2;
 
@@ -733,6 +735,12 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   };
   size_t i = 0;
   for (; i + kBlock * N <= count; i += kBlock * N) {
+    // The hardware prefetcher alone leaves the loads of a long batch
+    // waiting on memory: ask for the input kPrefetchBytes ahead.
+    for (size_t k = 0; k < kBlock * N * 16; k += 64) {
+      __builtin_prefetch(reinterpret_cast<const char*>(in + 4 * i) +
+                         kPrefetchBytes + k);
+    }
     Params<kUniform> pb[kBlock];
     Quat4 q[kBlock];
     ContiguousSink sink[kBlock] = {};
