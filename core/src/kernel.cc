@@ -663,13 +663,27 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
   HWY_ALIGN float cbuf[kJointChunk * kMaxN * 4];
   HWY_ALIGN float sbuf[kJointChunk * kMaxN], tbuf[kJointChunk * kMaxN];
   HWY_ALIGN uint8_t stbuf[kJointChunk * kMaxN];
+  // Local copies: the compiler cannot know that the stores below leave
+  // `out` itself unchanged.
+  uint8_t* const status = out.status;
+  float* const clamped = out.clamped;
   const Outputs scratch{stbuf, out.swing_excess ? sbuf : nullptr,
                         out.twist_excess ? tbuf : nullptr,
                         out.clamped ? cbuf : nullptr};
   for (size_t j0 = 0; j0 < J; j0 += kJointChunk) {
     const size_t nj = J - j0 < kJointChunk ? J - j0 : kJointChunk;
+    // The same rows of the next block of frames are prefetched meanwhile
+    // (input for reading, output for writing): the copies otherwise wait on
+    // memory.
+    const size_t ahead = 4 * N * J;
     for (size_t l = 0; l < N; ++l) {
       const float* src = in + 4 * ((f0 + l) * J + j0);
+      for (size_t k = 0; k < 16 * nj; k += 64) {
+        __builtin_prefetch(reinterpret_cast<const char*>(src + ahead) + k);
+        if (clamped != nullptr)
+          __builtin_prefetch(
+              reinterpret_cast<char*>(clamped + (src - in) + ahead) + k, 1);
+      }
       for (size_t j = 0; j < nj; ++j)
         std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
     }
@@ -696,10 +710,10 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
     }
     for (size_t l = 0; l < N; ++l) {
       const size_t o = (f0 + l) * J + j0;
-      for (size_t k = 0; k < nj; ++k) out.status[o + k] = stbuf[k * N + l];
-      if (out.clamped) {
+      for (size_t k = 0; k < nj; ++k) status[o + k] = stbuf[k * N + l];
+      if (clamped != nullptr) {
         for (size_t k = 0; k < nj; ++k)
-          std::memcpy(out.clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
+          std::memcpy(clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
       }
       if (out.swing_excess) {
         for (size_t k = 0; k < nj; ++k)
