@@ -323,6 +323,25 @@ const std::vector<RandomCase>& RandomCases() {
       }
       v->push_back(std::move(c));
     }
+    // Many joints and many frames: the joint-major path in chunks of 32
+    // joints with a remainder, then the per-lane path for the last frames.
+    std::mt19937_64 rng2(20261212);
+    for (int i = 0; i < 4; ++i) {
+      RandomCase c;
+      const int joints = UniformInt(rng2, 33, 90);
+      c.frames = UniformInt(rng2, 17, 40);
+      c.spec = RandomSet(rng2, joints);
+      c.set = CompileOrDie(c.spec);
+      if (c.set == nullptr) continue;
+      c.in = RandomBatch(rng2, c.spec, c.frames);
+      for (size_t e = 0; e < c.frames * joints; ++e) {
+        const JointLimitSpec& j = c.spec.joints[e % joints];
+        const std::array<double, 4> q = ToDouble(&c.in[4 * e]);
+        c.radial.push_back(ref::Evaluate(j, q, Projection::kRadial));
+        c.nearest.push_back(ref::Evaluate(j, q, Projection::kNearest));
+      }
+      v->push_back(std::move(c));
+    }
     return v;
   }();
   return *cases;
@@ -542,7 +561,10 @@ bool NearHalfTurn(const JointLimitSpec& joint, const ref::Result& r) {
     const double angle = ref::RotationAngleDeg(
         FromFloat(k.clamped), ref::Normalized(ref::FromXyzw(r.clamped_xyzw)));
     if (!swing_differs && !twist_differs) {
-      if (angle > kAccuracyDeg && angle > Tol(kAccuracyDeg, s().clamped_deg)) {
+      // The clamp aims kClampAimDeg inside on purpose (so that it re-checks
+      // inside): that is part of its budget.
+      if (angle > kAccuracyDeg + kClampAimDeg &&
+          angle > Tol(kAccuracyDeg, s().clamped_deg) + kClampAimDeg) {
         return fail() << "clamped off by " << angle << " deg (sensitivity "
                       << s().clamped_deg << ")";
       }

@@ -28,6 +28,10 @@ namespace ref = ::jointlimits::reference;
 /// Boundary position and clamped outputs: within 1e-4 degrees of the
 /// reference.
 inline constexpr double kAccuracyDeg = 1e-4;
+/// How far inside the boundary a clamp aims on purpose (1e-6 rad: the
+/// kernel's kInwardBias and the twist's kClampBiasRad), added to the
+/// budget of a clamped rotation.
+inline constexpr double kClampAimDeg = 1e-6 * 57.29577951308232;
 /// Verdicts may disagree only this close to a boundary.
 inline constexpr double kVerdictBandDeg = 1e-3;
 /// Within this of a 180-degree swing only validity and finiteness count.
