@@ -38,8 +38,10 @@ std::shared_ptr<const CompiledLimitSet> CompileShape(const std::string& shape) {
 }
 
 void SetRate(benchmark::State& state, size_t quats_per_iter) {
-  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(quats_per_iter));
-  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(quats_per_iter) * 16);
+  state.SetItemsProcessed(int64_t(state.iterations()) *
+                          int64_t(quats_per_iter));
+  state.SetBytesProcessed(int64_t(state.iterations()) *
+                          int64_t(quats_per_iter) * 16);
 }
 
 void BM_Memcpy(benchmark::State& state, std::string shape) {
@@ -126,6 +128,26 @@ void BM_Frame30PerJoint(benchmark::State& state) {
   SetRate(state, frames * 30);
 }
 
+/// The same frames one call each (a single-frame batch, as the service's
+/// B = 1): lanes hold different joints (per-lane parameters).
+void BM_Frame30OneByOne(benchmark::State& state) {
+  const auto set = *CompiledLimitSet::Compile(Skeleton30());
+  const size_t frames = kQuats / 30;
+  const std::vector<float>& in = Input();
+  std::vector<float> out(frames * 30 * 4);
+  std::vector<uint8_t> st(frames * 30);
+  for (auto _ : state) {
+    for (size_t f = 0; f < frames; ++f) {
+      set->Evaluate(
+          {in.data() + 120 * f, 1, Projection::kRadial},
+          {st.data() + 30 * f, nullptr, nullptr, out.data() + 120 * f});
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetLabel(ActiveSimdTarget());
+  SetRate(state, frames * 30);
+}
+
 /// Prints, after the normal report, each benchmark's quaternions per second
 /// as a ratio of memcpy's for the same shape, and the boundary error of the
 /// paper's table at 360 and 4096 bins.
@@ -133,11 +155,14 @@ template <typename Base>
 class RatioReporter : public Base {
  public:
   using Base::Base;
-  void ReportRuns(const std::vector<benchmark::BenchmarkReporter::Run>& runs) override {
+  void ReportRuns(
+      const std::vector<benchmark::BenchmarkReporter::Run>& runs) override {
     for (const auto& r : runs) {
-      if (r.run_type != benchmark::BenchmarkReporter::Run::RT_Iteration) continue;
+      if (r.run_type != benchmark::BenchmarkReporter::Run::RT_Iteration)
+        continue;
       const auto it = r.counters.find("items_per_second");
-      if (it != r.counters.end()) rates_.emplace_back(r.benchmark_name(), double(it->second));
+      if (it != r.counters.end())
+        rates_.emplace_back(r.benchmark_name(), double(it->second));
     }
     Base::ReportRuns(runs);
   }
@@ -153,25 +178,37 @@ class RatioReporter : public Base {
     std::map<std::string, double> by_name(rates_.begin(), rates_.end());
     for (const auto& [name, rate] : rates_) {
       const auto slash = name.find('/');
-      const std::string shape = slash == std::string::npos ? "" : name.substr(slash + 1);
+      const std::string shape =
+          slash == std::string::npos ? "" : name.substr(slash + 1);
       const double m = memcpy_rate.count(shape) ? memcpy_rate[shape] : fallback;
-      std::fprintf(o, "%-34s %14.4g %10.3f\n", name.c_str(), rate, m > 0 ? rate / m : 0.0);
+      std::fprintf(o, "%-34s %14.4g %10.3f\n", name.c_str(), rate,
+                   m > 0 ? rate / m : 0.0);
     }
     for (const char* shape : {"poly8", "poly64", "ellipse"}) {
       const std::string s(shape);
-      auto get = [&](const std::string& n) { return by_name.count(n) ? by_name[n] : 0.0; };
-      const double paper = get("BM_PaperTable/" + s), clamp = get("BM_ExactClamp/" + s);
-      if (paper > 0) std::fprintf(o, "exact clamp / paper table (%s): %.2fx\n", shape, clamp / paper);
+      auto get = [&](const std::string& n) {
+        return by_name.count(n) ? by_name[n] : 0.0;
+      };
+      const double paper = get("BM_PaperTable/" + s),
+                   clamp = get("BM_ExactClamp/" + s);
+      if (paper > 0)
+        std::fprintf(o, "exact clamp / paper table (%s): %.2fx\n", shape,
+                     clamp / paper);
     }
     if (by_name.count("BM_Frame30PerJoint")) {
-      std::fprintf(o, "30-joint frames, per-joint limits: %.2f ns per quaternion\n",
-                   1e9 / by_name["BM_Frame30PerJoint"]);
+      std::fprintf(
+          o, "30-joint frames, per-joint limits: %.2f ns per quaternion\n",
+          1e9 / by_name["BM_Frame30PerJoint"]);
+    }
+    if (by_name.count("BM_Frame30OneByOne")) {
+      std::fprintf(o, "30-joint frames one call each: %.2f ns per quaternion\n",
+                   1e9 / by_name["BM_Frame30OneByOne"]);
     }
     for (const char* shape : {"poly8", "poly64", "ellipse"}) {
       for (int bins : {360, 4096}) {
         const PaperTable t = *PaperTable::Build(Shape(shape), bins);
-        std::fprintf(o, "paper table boundary error, %s, %d bins: %.4g deg\n", shape, bins,
-                     t.MaxBoundaryErrorDeg(100000));
+        std::fprintf(o, "paper table boundary error, %s, %d bins: %.4g deg\n",
+                     shape, bins, t.MaxBoundaryErrorDeg(100000));
       }
     }
   }
@@ -187,14 +224,27 @@ int main(int argc, char** argv) {
   using namespace jointlimits::bench;
   for (const char* shape : {"poly8", "poly64", "ellipse"}) {
     const std::string s(shape);
-    benchmark::RegisterBenchmark(("BM_Memcpy/" + s).c_str(), BM_Memcpy, s)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_Reference/" + s).c_str(), BM_Reference, s)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_PaperTable/" + s).c_str(), BM_PaperTable, s)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_ExactCheck/" + s).c_str(), BM_ExactCheck, s)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_ExactClamp/" + s).c_str(), BM_ExactClamp, s)->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_ExactClampScalar/" + s).c_str(), BM_ExactClampScalar, s)->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_Memcpy/" + s).c_str(), BM_Memcpy, s)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_Reference/" + s).c_str(), BM_Reference, s)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_PaperTable/" + s).c_str(), BM_PaperTable,
+                                 s)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_ExactCheck/" + s).c_str(), BM_ExactCheck,
+                                 s)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_ExactClamp/" + s).c_str(), BM_ExactClamp,
+                                 s)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_ExactClampScalar/" + s).c_str(),
+                                 BM_ExactClampScalar, s)
+        ->UseRealTime();
   }
-  benchmark::RegisterBenchmark("BM_Frame30PerJoint", BM_Frame30PerJoint)->UseRealTime();
+  benchmark::RegisterBenchmark("BM_Frame30PerJoint", BM_Frame30PerJoint)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("BM_Frame30OneByOne", BM_Frame30OneByOne)
+      ->UseRealTime();
   // Before Initialize, which removes the flags it knows from argv.
   bool json = false;
   for (int i = 1; i < argc; ++i) {

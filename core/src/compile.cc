@@ -84,9 +84,12 @@ PolygonBins BuildBins(const std::vector<double>& vertex_pa) {
   return best;
 }
 
+/// Extends v (one entry per joint) to n entries with v[k] = v[k mod J].
 template <typename T>
-void PadTo(AlignedVector<T>& v, size_t n, T fill) {
-  v.resize(n, fill);
+void WrapTo(AlignedVector<T>& v, size_t n) {
+  const size_t J = v.size();
+  v.resize(n);
+  for (size_t k = J; k < n; ++k) v[k] = v[k % J];
 }
 
 }  // namespace
@@ -95,7 +98,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   auto cd = std::make_unique<CompiledData>();
   const size_t J = spec.joints.size();
   cd->joint_count = J;
-  const size_t padded = (J + 15) / 16 * 16;
+  const size_t padded = (J + 16 + 15) / 16 * 16;
   JointTable& t = cd->joints;
 
   // First pass: polygon bins, to know the longest walk of the set.
@@ -236,29 +239,44 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
     }
   }
 
-  // Pad every per-joint array so gathers and aligned loads stay in bounds.
-  for (auto* v : {&t.px,         &t.py,
-                  &t.pz,         &t.cx,
-                  &t.cy,         &t.cz,
-                  &t.rx,         &t.ry,
-                  &t.rz,         &t.inv_a2,
-                  &t.inv_b2,     &t.bin_scale,
-                  &t.has_twist,  &t.min_at_neg180,
-                  &t.min_w,      &t.max_w,
-                  &t.min_s,      &t.max_s,
-                  &t.tie_to_max, &t.clamp_min_w,
+  // Extend every per-joint array with wrap-around copies, a[k] = a[k mod J]
+  // up to J + 16: the kernel loads the parameters of 16 lanes holding
+  // joints j0, j0 + 1, ... (mod J) as one vector from &a[j0].
+  for (auto* v : {&t.px,
+                  &t.py,
+                  &t.pz,
+                  &t.pw,
+                  &t.cx,
+                  &t.cy,
+                  &t.cz,
+                  &t.cw,
+                  &t.rx,
+                  &t.ry,
+                  &t.rz,
+                  &t.rw,
+                  &t.inv_a2,
+                  &t.inv_b2,
+                  &t.bin_scale,
+                  &t.has_twist,
+                  &t.min_at_neg180,
+                  &t.min_z,
+                  &t.min_w,
+                  &t.max_z,
+                  &t.max_w,
+                  &t.min_c,
+                  &t.min_s,
+                  &t.max_c,
+                  &t.max_s,
+                  &t.tie_to_max,
+                  &t.clamp_min_z,
+                  &t.clamp_min_w,
+                  &t.clamp_max_z,
                   &t.clamp_max_w}) {
-    PadTo(*v, padded, 0.0f);
+    WrapTo(*v, padded);
   }
-  for (auto* v : {&t.pw, &t.cw, &t.rw, &t.max_z, &t.min_c, &t.max_c}) {
-    PadTo(*v, padded, 1.0f);
-  }
-  PadTo(t.min_z, padded, -1.0f);
-  PadTo(t.clamp_min_z, padded, -1.0f);
-  PadTo(t.clamp_max_z, padded, 1.0f);
   for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last, &t.edge_base,
                   &t.edge_span}) {
-    PadTo(*v, padded, int32_t{0});
+    WrapTo(*v, padded);
   }
   for (size_t k = 0; k < kEdgePadding; ++k) add_edge({0, 0, 1}, 1.0, 0.0);
   return cd;

@@ -29,7 +29,9 @@ enum SwingKind : int32_t {
 template <typename T>
 using AlignedVector = std::vector<T>;
 
-/// Per-joint parameters, one entry per joint (padded to a multiple of 16).
+/// Per-joint parameters, one entry per joint, then wrap-around copies
+/// (entry k = entry k mod J) up to at least J + 16: lanes l = 0..15 holding
+/// joints j0 + l (mod J) load theirs as one vector from entry j0.
 struct JointTable {
   // Frames P and C, and the rest pose P C^-1, (x, y, z, w).
   AlignedVector<float> px, py, pz, pw, cx, cy, cz, cw, rx, ry, rz, rw;

@@ -155,7 +155,8 @@ HWY_INLINE V TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
 }
 
 /// Loads one per-joint parameter: broadcast when every lane has the same
-/// joint, gathered by joint index otherwise.
+/// joint; otherwise lane l holds joint j0 + l (mod J), one unaligned load
+/// from the wrap-around copies (compiled_data.h). jidx: the lanes' joints.
 template <bool kUniform>
 struct Params {
   D d;
@@ -164,7 +165,7 @@ struct Params {
   VI jidx;
   HWY_INLINE V F(const AlignedVector<float>& a) const {
     if constexpr (kUniform) return hn::Set(d, a[j0]);
-    return hn::GatherIndex(d, a.data(), jidx);
+    return hn::LoadU(d, a.data() + j0);  // lane l: joint j0 + l (mod J)
   }
   /// Which parts of the kernel this vector needs: with one joint in every
   /// lane, just that joint's swing kind and frames; otherwise the set's.
@@ -178,7 +179,7 @@ struct Params {
   }
   HWY_INLINE VI I(const AlignedVector<int32_t>& a) const {
     if constexpr (kUniform) return hn::Set(di, a[j0]);
-    return hn::GatherIndex(di, a.data(), jidx);
+    return hn::LoadU(di, a.data() + j0);
   }
 };
 
@@ -741,10 +742,13 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   const VI advance = hn::Set(di, static_cast<int32_t>(N % J));
   const VI jv = hn::Set(di, J);
 
+  const int32_t step = static_cast<int32_t>(N % J);
   const auto advance_joints = [&] {
     if constexpr (!kUniform) {
       VI next = hn::Add(p.jidx, advance);
       p.jidx = hn::IfThenElse(hn::Lt(next, jv), next, hn::Sub(next, jv));
+      p.j0 += step;
+      if (p.j0 >= J) p.j0 -= J;
     }
   };
   size_t i = 0;
