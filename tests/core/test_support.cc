@@ -300,20 +300,14 @@ BatchResult RunBatch(const CompiledLimitSet& set, const std::vector<float>& in,
 const std::vector<RandomCase>& RandomCases() {
   static const std::vector<RandomCase>* cases = [] {
     auto* v = new std::vector<RandomCase>();
-    std::mt19937_64 rng(20240611);
-    for (int i = 0; i < 48; ++i) {
+    // A random set of `joints` joints, `frames` frames for it, and the
+    // reference's answers.
+    const auto add = [&](std::mt19937_64& rng, int joints, size_t frames) {
       RandomCase c;
-      int joints;
-      if (i % 4 == 0) {
-        joints = 1, c.frames = UniformInt(rng, 100, 300);
-      } else if (i % 4 == 3) {
-        joints = UniformInt(rng, 64, 256), c.frames = UniformInt(rng, 1, 3);
-      } else {
-        joints = UniformInt(rng, 2, 40), c.frames = UniformInt(rng, 1, 32);
-      }
+      c.frames = frames;
       c.spec = RandomSet(rng, joints);
       c.set = CompileOrDie(c.spec);
-      if (c.set == nullptr) continue;
+      if (c.set == nullptr) return;
       c.in = RandomBatch(rng, c.spec, c.frames);
       for (size_t e = 0; e < c.frames * joints; ++e) {
         const JointLimitSpec& j = c.spec.joints[e % joints];
@@ -322,25 +316,26 @@ const std::vector<RandomCase>& RandomCases() {
         c.nearest.push_back(ref::Evaluate(j, q, Projection::kNearest));
       }
       v->push_back(std::move(c));
+    };
+    std::mt19937_64 rng(20240611);
+    for (int i = 0; i < 48; ++i) {
+      int joints;
+      size_t frames;
+      if (i % 4 == 0) {
+        joints = 1, frames = UniformInt(rng, 100, 300);
+      } else if (i % 4 == 3) {
+        joints = UniformInt(rng, 64, 256), frames = UniformInt(rng, 1, 3);
+      } else {
+        joints = UniformInt(rng, 2, 40), frames = UniformInt(rng, 1, 32);
+      }
+      add(rng, joints, frames);
     }
     // Many joints and many frames: the joint-major path in chunks of 32
     // joints with a remainder, then the per-lane path for the last frames.
     std::mt19937_64 rng2(20261212);
     for (int i = 0; i < 4; ++i) {
-      RandomCase c;
       const int joints = UniformInt(rng2, 33, 90);
-      c.frames = UniformInt(rng2, 17, 40);
-      c.spec = RandomSet(rng2, joints);
-      c.set = CompileOrDie(c.spec);
-      if (c.set == nullptr) continue;
-      c.in = RandomBatch(rng2, c.spec, c.frames);
-      for (size_t e = 0; e < c.frames * joints; ++e) {
-        const JointLimitSpec& j = c.spec.joints[e % joints];
-        const std::array<double, 4> q = ToDouble(&c.in[4 * e]);
-        c.radial.push_back(ref::Evaluate(j, q, Projection::kRadial));
-        c.nearest.push_back(ref::Evaluate(j, q, Projection::kNearest));
-      }
-      v->push_back(std::move(c));
+      add(rng2, joints, UniformInt(rng2, 17, 40));
     }
     return v;
   }();
