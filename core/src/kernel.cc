@@ -418,7 +418,9 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
   }
   if (p.NeedsKind(cd, kSwingEllipse)) {
     const V hn2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
-    const M flat = hn::Eq(hn2, zero);
+    // |h| ~ 0 (a' at a pole): no azimuth; below 1e-36 the reciprocal
+    // square-root estimate is not finite (denormals), so that counts too.
+    const M flat = hn::Lt(hn2, hn::Set(d, 1e-36f));
     const V hinv = RSqrt(d, hn::IfThenElse(flat, one, hn2));
     const V ca = hn::IfThenElse(flat, one, hn::Mul(hx, hinv));
     const V sa = hn::IfThenZeroElse(flat, hn::Mul(hy, hinv));

@@ -402,6 +402,30 @@ TEST_P(EdgeCaseTest, HugeNormsAreRenormalized) {
   ExpectComponentsNear(a[3].clamped, {0, 0, 0, 1});
 }
 
+TEST_P(EdgeCaseTest, EllipseSwingAtAPoleAfterTheFrame) {
+  // Found by evaluate_fuzzer (fuzz/corpus/evaluate_fuzzer/crash-9431c72d...):
+  // huge components that normalize to (0, -0.707, 0, -0.707), which the
+  // parent frame turns into a swing with |h|^2 a denormal; the reciprocal
+  // square-root estimate of a denormal is infinite, so the verdict was wrong
+  // (outside by 45 degrees) and RADIAL's clamp NaN. Now |h|^2 < 1e-36 counts
+  // as no azimuth.
+  JointLimitSpec j = Joint(SwingEllipse{100, 20});
+  j.parent_frame = {0.5f, 0.5f, 0.5f, 0.5f};
+  const std::vector<Q> qs = {
+      {-1.30616e+14f, -5.60934e+34f, -2.29567e-38f, -5.60934e+34f},
+      {0, -0.70710678f, 0, -0.70710678f}};
+  for (Projection p : {Projection::kRadial, Projection::kNearest}) {
+    for (const Answer& x : Run(j, qs, p)) {
+      double n2 = 0;
+      for (float c : x.clamped) {
+        EXPECT_TRUE(std::isfinite(c)) << Describe(x.clamped.data());
+        n2 += double{c} * c;
+      }
+      EXPECT_NEAR(std::sqrt(n2), 1.0, 1e-5);  // verdicts: Run checks them
+    }
+  }
+}
+
 TEST_P(EdgeCaseTest, SlightlyNonUnitNorms) {
   // |norm - 1| <= 1e-3 is accepted as is (valid: returned unchanged); beyond
   // it bit 2 is set and the output is unit.
