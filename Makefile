@@ -6,7 +6,8 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test bench format clean image test-image test-manifests
+.PHONY: all deps configure build run test bench format clean image test-image test-manifests \
+        test-sanitizers fuzz
 
 all: build
 
@@ -41,6 +42,20 @@ image:
 ## and CLI (docker/test-image.sh); CI runs it after `make test`.
 test-image: deps
 	@JOBS=$(JOBS) JOINTLIMITS_CLI=$${JOINTLIMITS_CLI:-$(BUILD)/client/cpp/jointlimits} docker/test-image.sh
+
+## The sanitizer runs (scripts/sanitizers.sh): the whole suite under
+## AddressSanitizer + UBSan (build/asan), the server tests and the concurrency
+## test under ThreadSanitizer (build/tsan); fails on any sanitizer report.
+## SANITIZERS="asan" or "tsan" runs one. CI runs it after test-image.
+SANITIZERS ?=
+test-sanitizers: deps
+	@JOBS=$(JOBS) scripts/sanitizers.sh $(SANITIZERS)
+
+## The libFuzzer targets (fuzz/run.sh, build/fuzz, clang): the committed
+## corpus in fuzz/corpus/ replayed, then a seeded, bounded run of each target
+## (FUZZ_SECONDS caps each, FUZZ_SEED=0 for a random seed). CI runs it last.
+fuzz: deps
+	@JOBS=$(JOBS) fuzz/run.sh
 
 ## Validates the Kubernetes manifests in docker/k8s/ (kubeconform, strict).
 test-manifests:

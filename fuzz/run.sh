@@ -4,37 +4,67 @@
 # replayed first as regression tests) for a bounded number of executions with a
 # fixed seed (FUZZ_SEED, default 1), so that CI's run is reproducible, capped at
 # FUZZ_SECONDS (default 120) each. FUZZ_SEED=0 picks a random seed for longer
-# exploratory runs. Prints the executions per target; non-zero on any finding.
+# exploratory runs; FUZZ_RUNS overrides every target's number of executions.
+# Prints the executions and wall time per target and a summary; non-zero on
+# any finding. A finding's input (crash-*, leak-*, timeout-*, oom-*) is kept
+# in build/fuzz/artifacts/NAME/: once fixed, commit it to fuzz/corpus/NAME/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-120}
 seed=${FUZZ_SEED:-1}
-declare -A runs=([limit_set_json_fuzzer]=100000 [limit_set_proto_fuzzer]=300000
-                 [evaluate_fuzzer]=40000 [differential_fuzzer]=1500)
+targets=(limit_set_json_fuzzer limit_set_proto_fuzzer evaluate_fuzzer differential_fuzzer)
+# Executions per target: about a minute each on one free core of the CI
+# machine (2026-12-12: json ~10k/s, proto ~100k/s, evaluate ~5k/s,
+# differential ~80/s), so the four take ~5 minutes, at most 4 x FUZZ_SECONDS.
+declare -A runs=([limit_set_json_fuzzer]=500000 [limit_set_proto_fuzzer]=3000000
+                 [evaluate_fuzzer]=300000 [differential_fuzzer]=5000)
+summary=()
+start=$SECONDS
+
+t0=$SECONDS
 cmake --preset fuzz >/dev/null
-cmake --build build/fuzz -j "${JOBS:-2}" --target limit_set_json_fuzzer limit_set_proto_fuzzer \
-  evaluate_fuzzer differential_fuzzer
+cmake --build build/fuzz -j "${JOBS:-2}" --target "${targets[@]}"
+summary+=("$(printf '%-24s %5ds' build $((SECONDS - t0)))")
+
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+artifacts=build/fuzz/artifacts
 status=0
-for name in limit_set_json_fuzzer limit_set_proto_fuzzer evaluate_fuzzer differential_fuzzer; do
+for name in "${targets[@]}"; do
+  t0=$SECONDS
   corpus="fuzz/corpus/${name}"
-  mkdir -p "$work/$name"
+  mkdir -p "$work/$name" "$artifacts/$name"
   extra=()
   [[ -f "fuzz/dict/${name}.dict" ]] && extra+=("-dict=fuzz/dict/${name}.dict")
   # Replay the committed corpus (regressions), then fuzz into a scratch copy.
+  files=$(find "$corpus" -type f | wc -l)
   if ! build/fuzz/fuzz/$name -runs=0 "$corpus" >"$work/$name.replay.log" 2>&1; then
-    echo "fuzz: $name: a committed corpus file fails:"; tail -30 "$work/$name.replay.log"; status=1; continue
-  fi
-  if ! build/fuzz/fuzz/$name -seed="$seed" -runs="${FUZZ_RUNS:-${runs[$name]}}" \
-      -max_total_time="$seconds" -max_len=4096 -timeout=10 \
-      -artifact_prefix="$work/" "${extra[@]}" "$work/$name" "$corpus" >"$work/$name.log" 2>&1; then
-    echo "fuzz: $name found a failure:"; tail -40 "$work/$name.log"
-    ls "$work"/crash-* "$work"/leak-* "$work"/timeout-* 2>/dev/null || true
+    echo "fuzz: $name: a committed corpus file fails:"; tail -30 "$work/$name.replay.log"
     status=1
+    summary+=("$(printf '%-24s %5ds  FAILED: corpus replay' "$name" $((SECONDS - t0)))")
+    continue
   fi
-  execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$work/$name.log" | awk '{print $2}')
-  [[ -z "$execs" ]] && execs=$(grep -Eo '#[0-9]+' "$work/$name.log" | tail -1 | tr -d '#')
-  echo "fuzz: $name: ${execs:-?} executions (seed $seed)"
+  result=clean
+  if ! build/fuzz/fuzz/$name -seed="$seed" -runs="${FUZZ_RUNS:-${runs[$name]}}" \
+      -max_total_time="$seconds" -max_len=4096 -timeout=10 -print_final_stats=1 \
+      -artifact_prefix="$artifacts/$name/" "${extra[@]}" "$work/$name" "$corpus" \
+      >"$work/$name.log" 2>&1; then
+    echo "fuzz: $name found a failure:"; tail -60 "$work/$name.log"
+    cp "$work/$name.log" "$artifacts/$name/last-run.log"
+    ls -l "$artifacts/$name"/{crash,leak,timeout,oom,slow-unit}-* 2>/dev/null || true
+    status=1
+    result=FAILED
+  fi
+  execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$work/$name.log" |
+          awk '{print $2}' | tail -1 || true)
+  [[ -z "$execs" ]] && execs=$(grep -Eo '^#[0-9]+' "$work/$name.log" | tail -1 | tr -d '#' || true)
+  cov=$(grep -Eo 'cov: [0-9]+' "$work/$name.log" | tail -1 | awk '{print $2}' || true)
+  took=$((SECONDS - t0))
+  echo "fuzz: $name: ${execs:-?} executions in ${took}s (seed $seed, corpus of $files replayed, coverage ${cov:-?}): $result"
+  summary+=("$(printf '%-24s %5ds  %s executions, seed %s, %s corpus files, cov %s: %s' \
+    "$name" "$took" "${execs:-?}" "$seed" "$files" "${cov:-?}" "$result")")
 done
+summary+=("$(printf '%-24s %5ds' total $((SECONDS - start)))")
+printf '\nfuzz: summary\n'
+printf '  %s\n' "${summary[@]}"
 exit $status

@@ -10,6 +10,13 @@ MODE="${1:-}"
 BUILD_PKGS=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   clang clang-format libclang-rt-14-dev
+  # The sanitizer and fuzz runs (scripts/sanitizers.sh, fuzz/run.sh; GCC's
+  # ASan/UBSan/TSan runtimes come with build-essential's libgcc-12-dev):
+  # libFuzzer is in libclang-rt-14-dev; llvm gives llvm-symbolizer, so that
+  # fuzzer and sanitizer reports name functions and lines; util-linux has
+  # setarch (TSan without ASLR), unshare and setpriv, mount mounts the tmpfs
+  # and e2fsprogs has chattr for the store-fault tests (tests/reliability/).
+  llvm util-linux mount e2fsprogs
   libgrpc++-dev libgrpc-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
   libabsl-dev libglm-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
   libbenchmark-dev libhwy-dev libcli11-dev nlohmann-json3-dev

@@ -12,11 +12,7 @@ namespace {
 
 /// Client-supplied text, escaped so that a log line stays one line, and
 /// shortened when long.
-std::string Printable(absl::string_view text, size_t max_bytes = 512) {
-  std::string out = absl::CHexEscape(text.substr(0, max_bytes));
-  if (text.size() > max_bytes) absl::StrAppend(&out, "...");
-  return out;
-}
+std::string Printable(absl::string_view text) { return LogText(text); }
 
 }  // namespace
 

@@ -90,20 +90,20 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
         spdlog::error(
             "seed: skipping {}: the store holds {} limit sets, the most "
             "allowed (--max-limit-sets)",
-            file.path, limits_.max_limit_sets);
+            LogPath(file.path), limits_.max_limit_sets);
         continue;
       }
       if (registry_->Current()->Find(file.set.name()) != nullptr) {
         spdlog::error(
             "seed: skipping {}: a set named \"{}\" was already seeded",
-            file.path, file.set.name());
+            LogPath(file.path), file.set.name());
         continue;
       }
       absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
           CompileEntry(file.set, limits_);
       if (!entry.ok()) {
-        spdlog::error("seed: skipping invalid limit-set file {}: {}", file.path,
-                      entry.status().message());
+        spdlog::error("seed: skipping invalid limit-set file {}: {}",
+                      LogPath(file.path), LogText(entry.status().message()));
         continue;
       }
       if (absl::Status s = store_->Write((*entry)->proto); !s.ok()) return s;
@@ -131,8 +131,8 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
     absl::StatusOr<std::shared_ptr<LimitSetEntry>> entry =
         CompileEntry(std::move(file.set), limits_);
     if (!entry.ok()) {
-      spdlog::error("store: skipping invalid limit-set file {}: {}", file.path,
-                    entry.status().message());
+      spdlog::error("store: skipping invalid limit-set file {}: {}",
+                    LogPath(file.path), LogText(entry.status().message()));
       continue;
     }
     spdlog::debug("store: loaded \"{}\" version {} from {}", (*entry)->name(),

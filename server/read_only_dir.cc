@@ -108,7 +108,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
         spdlog::error(
             "read-only: skipping {}: at most {} limit sets are served "
             "(--max-limit-sets)",
-            path, limits_.max_limit_sets);
+            LogPath(path), limits_.max_limit_sets);
       }
       logged.insert(file_name);
       continue;  // a set served before goes (counted with the removals)
@@ -116,7 +116,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
     const std::optional<FileId> id = StatFileId(path);
     if (!id.has_value()) {
       if (!logged_.contains(file_name)) {
-        spdlog::error("read-only: cannot stat {}: {}; {}", path,
+        spdlog::error("read-only: cannot stat {}: {}; {}", LogPath(path),
                       std::strerror(errno), StillServing(served));
       }
       logged.insert(file_name);
@@ -134,7 +134,8 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
         ReadLimitSetFile(path, /*name_from_file_name=*/true);
     if (!set.ok()) {
       spdlog::error("read-only: skipping invalid limit-set file {}: {}; {}",
-                    path, set.status().message(), StillServing(served));
+                    LogPath(path), LogText(set.status().message()),
+                    StillServing(served));
       keep();
       continue;
     }
@@ -158,7 +159,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
           "read-only: skipping {}: it changed but its version, {}, is not "
           "above the version served; a file with a version must raise it on "
           "every change; {}",
-          path, file_version, StillServing(served));
+          LogPath(path), file_version, StillServing(served));
       keep();
       continue;
     }
@@ -167,7 +168,8 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
         CompileEntry(*std::move(set), limits_);
     if (!entry.ok()) {
       spdlog::error("read-only: skipping invalid limit-set file {}: {}; {}",
-                    path, entry.status().message(), StillServing(served));
+                    LogPath(path), LogText(entry.status().message()),
+                    StillServing(served));
       keep();
       continue;
     }

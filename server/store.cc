@@ -169,8 +169,9 @@ LimitSetDirContents ReadLimitSetDir(const std::string& dir,
         ReadLimitSetFile(path.string(), name_from_file_name);
     if (!set.ok()) {
       ++contents.damaged;
+      // The message may quote the file's bytes (the JSON parser's does).
       spdlog::error("store: skipping damaged limit-set file {}: {}",
-                    path.string(), set.status().message());
+                    LogPath(path.string()), LogText(set.status().message()));
       continue;
     }
     contents.files.push_back(LimitSetFile{path.string(), *std::move(set)});
@@ -233,9 +234,9 @@ LimitSetDirContents Store::LoadAll() {
     if (!IsTempFileName(file_name)) continue;
     if (::unlinkat(dir_fd_, file_name.c_str(), 0) == 0) {
       spdlog::info("store: removed {} left by an interrupted write",
-                   it->path().string());
+                   LogPath(it->path().string()));
     } else {
-      spdlog::warn("store: cannot remove {}: {}", it->path().string(),
+      spdlog::warn("store: cannot remove {}: {}", LogPath(it->path().string()),
                    ErrnoText(errno));
     }
   }

@@ -23,7 +23,7 @@ import grpc
 
 import jlserver
 import relsupport
-from jlserver import pb
+from jlserver import pb, pb_grpc
 
 SHARED = "shared"
 # Codes a call cut by the kill may end with.
@@ -64,6 +64,7 @@ class Counts:
     acked_checked: int = 0       # sets whose last acknowledged state was checked
     temp_files_after_kill: int = 0
     unexpected_errors: int = 0
+    files_read: int = 0          # set files read back after a kill (complete)
 
 
 class Model:
@@ -99,7 +100,7 @@ class Round:
     def _writer(self, w, seed):
         rng = random.Random(seed)
         ch = relsupport.channel(self.server.address)
-        stub = pb_stub(ch)
+        stub = pb_grpc.LimitSetsStub(ch)
         counter = 0
         try:
             while not self.stop.is_set():
@@ -117,12 +118,13 @@ class Round:
                     if op.op == "put":
                         r = stub.PutLimitSet(pb.PutLimitSetRequest(
                             limit_set=content(op.name, token, joints)),
-                            timeout=10)
+                            timeout=10 * relsupport.TIMEOUT_SCALE)
                         self._acked_put(op, r.version)
                     else:
                         try:
                             stub.DeleteLimitSet(pb.DeleteLimitSetRequest(
-                                name=op.name), timeout=10)
+                                name=op.name),
+                                timeout=10 * relsupport.TIMEOUT_SCALE)
                         except grpc.RpcError as e:
                             if e.code() != grpc.StatusCode.NOT_FOUND:
                                 raise
@@ -177,11 +179,6 @@ class Round:
         self.counts.rounds += 1
         self.counts.in_flight += len(self.in_flight)
         assert not self.errors, self.errors
-
-
-def pb_stub(ch):
-    from jlserver import pb_grpc
-    return pb_grpc.LimitSetsStub(ch)
 
 
 def read_disk(data_dir):

@@ -12,10 +12,8 @@ works in any container where the tests run as root.
 import os
 import random
 import shutil
-import signal
 
 import grpc
-import numpy as np
 import pytest
 
 import jlserver
@@ -49,7 +47,8 @@ def run_round(server, model, counts, rng, data_dir, r):
                          duration=rng.uniform(0.15, 0.6))
     rnd.run()
     counts.temp_files_after_kill += len(relsupport.temp_files(data_dir))
-    disk = killloop.read_disk(data_dir)
+    disk = killloop.read_disk(data_dir)  # fails on a partial file
+    counts.files_read += len(disk)
     return rnd, disk
 
 
@@ -80,7 +79,9 @@ def test_sigkill_loop_keeps_every_acknowledged_write(tmp_path):
         server.kill()
     relsupport.report(
         "store.sigkill_loop", seed=seed, rounds=counts.rounds,
-        writers=WRITERS, writes_acknowledged=counts.acked_puts +
+        writers=WRITERS, writes_attempted=counts.acked_puts +
+        counts.acked_deletes + counts.in_flight + counts.unexpected_errors,
+        writes_acknowledged=counts.acked_puts +
         counts.acked_deletes, puts_acknowledged=counts.acked_puts,
         deletes_acknowledged=counts.acked_deletes,
         writes_killed_in_flight=counts.in_flight,
@@ -88,6 +89,7 @@ def test_sigkill_loop_keeps_every_acknowledged_write(tmp_path):
         in_flight_not_on_disk=counts.in_flight_not_landed,
         acknowledged_states_checked=counts.acked_checked,
         acknowledged_writes_lost=0,
+        set_files_read_after_kills=counts.files_read, partial_files_found=0,
         temp_files_left_by_kills=counts.temp_files_after_kill)
     # The loop must really have cut writes and acknowledged some in every
     # round on average (a slow disk acknowledges fewer: no more is asked).
@@ -445,3 +447,33 @@ def test_leftovers_of_an_interrupted_write(tmp_path):
         assert status_bytes(r).tolist() == [1]  # 45 > 35 degrees
     finally:
         server.kill()
+
+
+def test_a_damaged_file_is_logged_on_one_line(tmp_path):
+    """The JSON parser's message quotes the bad bytes of the file (here
+    newlines and NULs), and a file's name may hold a newline: each damaged
+    file must still be one log line, its bytes escaped, never raw."""
+    data_dir = tmp_path / "data"
+    data_dir.mkdir()
+    (data_dir / "a.json").write_bytes(
+        b'{"name": "a", "version": "1", "joints": [\n  {"joint": "x",\n'
+        + b"\0" * 64)
+    (data_dir / "b\n2026-01-01T00:00:00.000+00:00 I forged.json").write_bytes(
+        b'{"name": "b"}')
+    # A parser message longer than the bound: a very long bad key.
+    (data_dir / "c.json").write_bytes(b'{"' + b"\x01" * 5000 + b'": 1}')
+    server = jlserver.ServerProcess(data_dir, log_path=tmp_path / "server.log")
+    start(server)
+    server.kill()
+    raw = (tmp_path / "server.log").read_bytes()
+    assert b"\0" not in raw
+    lines = [l for l in raw.split(b"\n") if l]
+    # Every line of the log starts with a timestamp; nothing raw follows.
+    assert all(l[:2] == b"20" and l[23:24] == b"+" for l in lines), raw
+    for name in (b"a.json", b"forged.json", b"c.json"):
+        event = [l for l in lines if name in l]
+        assert len(event) == 1, (name, raw)
+        assert b"skipping damaged limit-set file" in event[0], event
+        assert len(event[0]) < 1500, (name, len(event[0]))
+    assert not any(l.startswith(b"2026-01-01") for l in lines), raw
+    assert b"\\x00" in raw or b"\\000" in raw, raw  # the NULs, escaped

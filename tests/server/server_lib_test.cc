@@ -14,6 +14,7 @@
 #include "server/batch_evaluator.h"
 #include "server/catalog.h"
 #include "server/convert.h"
+#include "server/log_format.h"
 #include "server/names.h"
 #include "server/registry.h"
 #include "server/store.h"
@@ -67,6 +68,23 @@ TEST(NamesTest, RejectsEverythingElse) {
   }
   EXPECT_FALSE(IsValidLimitSetName(std::string(129, 'x')));
   EXPECT_FALSE(IsValidLimitSetName(std::string("a\0b", 3)));
+}
+
+TEST(LogTextTest, OneLineEscapedAndBounded) {
+  EXPECT_EQ(LogText("plain text"), "plain text");
+  EXPECT_EQ(LogText(std::string("a\nb\0z\"\\", 7)), "a\\nb\\x00z\\\"\\\\");
+  EXPECT_EQ(LogText("caf\xc3\xa9"), "caf\\xc3\\xa9");
+  // Bounded in escaped bytes, cut between escape sequences.
+  EXPECT_EQ(LogText("abcdef", 4), "abcd...");
+  EXPECT_EQ(LogText("abcd", 4), "abcd");
+  EXPECT_EQ(LogText("ab\x01\x02", 7), "ab\\x01...");
+  EXPECT_EQ(LogText("ab\x01\x02", 5), "ab...");
+  EXPECT_EQ(LogText("a\n\n", 4), "a\\n...");
+  const std::string big(100000, '\x01');
+  const std::string logged = LogText(big);
+  EXPECT_LE(logged.size(), 512u + 3);
+  EXPECT_EQ(logged.find('\x01'), std::string::npos);
+  EXPECT_EQ(logged.substr(logged.size() - 3), "...");
 }
 
 TEST(ConvertTest, QuaternionsKeepWireOrder) {
