@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test bench format clean image test-image test-manifests \
+.PHONY: all deps configure build run test bench bench-service bench-report format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -31,6 +31,17 @@ test: build
 ## The core's benchmark (figures, not a test).
 bench: build
 	$(BUILD)/bench/jointlimits-bench
+
+## The service against the null (echo) server, side by side, on the issue's
+## scenarios (figures, not a test); bench-report regenerates bench/RESULTS.md.
+bench-service: build
+	$(BUILD)/bench/load/jointlimits-load \
+	  --spawn null=$(BUILD)/bench/load/jointlimits-null-server \
+	  --spawn real=$(BUILD)/server/jointlimits-server --repeat 2 --duration 3 \
+	  --scenarios 'S=1,W=32,B=1,J=30,clamp=1;S=1,W=8,B=64,J=30,clamp=1;S=1,W=1,B=1,J=30,clamp=1'
+
+bench-report: build
+	BUILD=$(BUILD) bench/report.sh
 
 ## The container image (docker/Dockerfile), with docker where an engine answers,
 ## podman otherwise: docker/build.sh. IMAGE names it.
