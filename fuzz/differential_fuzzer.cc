@@ -2,7 +2,9 @@
 // from the fuzzer's bytes, evaluated on every compiled target. Verdicts may
 // differ only where the double-precision reference puts the rotation within
 // the 1e-3 degree verdict band of a boundary; clamped rotations must agree to
-// 1e-3 degrees where the verdicts agree (away from a half-turn swing).
+// 1e-3 degrees where the verdicts agree (looser as the swing nears a half
+// turn, where the swing-twist split is ill-conditioned).
+#include <algorithm>
 #include <cmath>
 
 #include "byte_reader.h"
@@ -100,7 +102,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         }
         continue;
       }
-      if (!near_half_turn && AngleDeg(&out[4 * i], &out0[4 * i]) > 1e-3) {
+      // Near a half turn the swing-twist split is ill-conditioned: with
+      // s = cos(psi/2) = |(z, w)| every float error of q_c grows by 1/s, so
+      // the paths may differ by a few float epsilons over s (found by this
+      // fuzzer at psi = 179.94: 0.0042 degrees apart, each ~0.002 from the
+      // reference; fuzz/corpus/differential_fuzzer/crash-8bcce850...).
+      const double s = std::cos(ref.psi_deg * 3.141592653589793 / 360.0);
+      const double tol_deg = std::max(1e-3, 8 * 6e-8 / std::max(s, 1e-9) * 57.29577951308232);
+      if (!near_half_turn && AngleDeg(&out[4 * i], &out0[4 * i]) > tol_deg) {
         std::fprintf(stderr,
                      "target %s: %g deg; joint %zu, q (%.9g %.9g %.9g %.9g), status %d,\n"
                      "  target (%.9g %.9g %.9g %.9g) scalar (%.9g %.9g %.9g %.9g)\n"
