@@ -113,33 +113,21 @@ void BM_ExactClampScalar(benchmark::State& state, std::string shape) {
   RunExact(state, shape, true, SimdMode::kScalar);
 }
 
-void BM_Frame30PerJoint(benchmark::State& state) {
+/// 30-joint frames with a different limit per joint: the whole batch in one
+/// call, or (`one_by_one`) one call per frame, as the service's B = 1, where
+/// the lanes hold different joints (per-lane parameters).
+void RunFrame30(benchmark::State& state, bool one_by_one) {
   const auto set = *CompiledLimitSet::Compile(Skeleton30());
   const size_t frames = kQuats / 30;
   const std::vector<float>& in = Input();
   std::vector<float> out(frames * 30 * 4);
   std::vector<uint8_t> st(frames * 30);
   for (auto _ : state) {
-    set->Evaluate({in.data(), frames, Projection::kRadial},
-                  {st.data(), nullptr, nullptr, out.data()});
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.SetLabel(ActiveSimdTarget());
-  SetRate(state, frames * 30);
-}
-
-/// The same frames one call each (a single-frame batch, as the service's
-/// B = 1): lanes hold different joints (per-lane parameters).
-void BM_Frame30OneByOne(benchmark::State& state) {
-  const auto set = *CompiledLimitSet::Compile(Skeleton30());
-  const size_t frames = kQuats / 30;
-  const std::vector<float>& in = Input();
-  std::vector<float> out(frames * 30 * 4);
-  std::vector<uint8_t> st(frames * 30);
-  for (auto _ : state) {
-    for (size_t f = 0; f < frames; ++f) {
+    const size_t calls = one_by_one ? frames : 1,
+                 per_call = one_by_one ? 1 : frames;
+    for (size_t f = 0; f < calls; ++f) {
       set->Evaluate(
-          {in.data() + 120 * f, 1, Projection::kRadial},
+          {in.data() + 120 * f, per_call, Projection::kRadial},
           {st.data() + 30 * f, nullptr, nullptr, out.data() + 120 * f});
     }
     benchmark::DoNotOptimize(out.data());
@@ -147,6 +135,9 @@ void BM_Frame30OneByOne(benchmark::State& state) {
   state.SetLabel(ActiveSimdTarget());
   SetRate(state, frames * 30);
 }
+
+void BM_Frame30PerJoint(benchmark::State& state) { RunFrame30(state, false); }
+void BM_Frame30OneByOne(benchmark::State& state) { RunFrame30(state, true); }
 
 /// Prints, after the normal report, each benchmark's quaternions per second
 /// as a ratio of memcpy's for the same shape, and the boundary error of the
@@ -161,8 +152,17 @@ class RatioReporter : public Base {
       if (r.run_type != benchmark::BenchmarkReporter::Run::RT_Iteration)
         continue;
       const auto it = r.counters.find("items_per_second");
-      if (it != r.counters.end())
-        rates_.emplace_back(r.benchmark_name(), double(it->second));
+      if (it != r.counters.end()) {
+        // Without the "/real_time" suffix: the names looked up below.
+        std::string name = r.benchmark_name();
+        const std::string suffix = "/real_time";
+        if (name.size() > suffix.size() &&
+            name.compare(name.size() - suffix.size(), suffix.size(), suffix) ==
+                0) {
+          name.resize(name.size() - suffix.size());
+        }
+        rates_.emplace_back(name, double(it->second));
+      }
     }
     Base::ReportRuns(runs);
   }
