@@ -19,6 +19,7 @@
 #include "server/read_only_dir.h"
 #include "server/registry.h"
 #include "server/transport.h"
+#include "temp_dir.h"
 
 namespace jointlimits::server {
 namespace {
@@ -28,19 +29,7 @@ namespace fs = std::filesystem;
 constexpr char kReadToken[] = "read-token-0123456789abcdef";
 constexpr char kAdminToken[] = "admin-token-0123456789abcdef";
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern =
-        (fs::temp_directory_path() / "jointlimits-sec-test-XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using ::jointlimits::server::testing::TempDir;
 
 void WriteFile(const fs::path& path, const std::string& text) {
   // A new file renamed over the old one: a new inode, as a ConfigMap update.

@@ -18,6 +18,7 @@
 #include "server/names.h"
 #include "server/registry.h"
 #include "server/store.h"
+#include "temp_dir.h"
 
 namespace jointlimits::server {
 namespace {
@@ -37,19 +38,7 @@ v1::LimitSet EllipseSet(const std::string& name, double half_angle,
   return set;
 }
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern =
-        (fs::temp_directory_path() / "jointlimits-test-XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using ::jointlimits::server::testing::TempDir;
 
 TEST(NamesTest, AcceptsThePattern) {
   for (const char* name : {"a", "Z9", "a-b_c.d", "a..b", "x-"}) {
