@@ -55,8 +55,6 @@ using VI = hn::Vec<DI>;
 using M = hn::Mask<D>;
 
 constexpr float kRadToDeg = 57.29577951308232f;
-/// Joint-major gathers use 32-bit indices l * 4 J: far below overflow.
-constexpr size_t kMaxJointMajorJoints = 1 << 20;
 /// How far inside the boundary a clamp aims, in radians of swing (and of
 /// twist: the clamp ends in JointTable): a few float roundings of a unit
 /// quaternion, so that a clamped rotation re-checks inside.
@@ -156,13 +154,12 @@ HWY_INLINE V TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
 
 /// Loads one per-joint parameter: broadcast when every lane has the same
 /// joint; otherwise lane l holds joint j0 + l (mod J), one unaligned load
-/// from the wrap-around copies (compiled_data.h). jidx: the lanes' joints.
+/// from the wrap-around copies (compiled_data.h).
 template <bool kUniform>
 struct Params {
   D d;
   DI di;
   int32_t j0;
-  VI jidx;
   HWY_INLINE V F(const AlignedVector<float>& a) const {
     if constexpr (kUniform) return hn::Set(d, a[j0]);
     return hn::LoadU(d, a.data() + j0);  // lane l: joint j0 + l (mod J)
@@ -463,12 +460,11 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
     HWY_ALIGN int32_t jj[kMax];
     hn::Store(ax2, d, bx), hn::Store(ay2, d, by), hn::Store(az, d, bz);
     hn::Store(cx, d, ox), hn::Store(cy, d, oy), hn::Store(cz, d, oz);
-    if constexpr (kUniform) {
-      hn::Store(hn::Set(di, p.j0), di, jj);
-    } else {
-      hn::Store(p.jidx, di, jj);
-    }
     const size_t N = hn::Lanes(d);
+    for (size_t l = 0; l < N; ++l) {
+      jj[l] =
+          kUniform ? p.j0 : static_cast<int32_t>((p.j0 + l) % cd.joint_count);
+    }
     uint64_t bits[1] = {0};
     hn::StoreMaskBits(d, swing_out, reinterpret_cast<uint8_t*>(bits));
     for (size_t l = 0; l < N; ++l) {
@@ -692,7 +688,7 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
     }
     const auto load = [&](size_t j, Params<true>& p, Quat4& q,
                           ContiguousSink& sink) {
-      p = Params<true>{d, di, static_cast<int32_t>(j0 + j), hn::Zero(di)};
+      p = Params<true>{d, di, static_cast<int32_t>(j0 + j)};
       hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
       sink = ContiguousSink{&scratch, j * N};
     };
@@ -737,18 +733,10 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   const DI di;
   const size_t N = hn::Lanes(d);
   const int32_t J = static_cast<int32_t>(cd.joint_count);
-  Params<kUniform> p{d, di, 0, hn::Zero(di)};
-  HWY_ALIGN int32_t lane_joint[16];
-  for (size_t l = 0; l < N; ++l) lane_joint[l] = static_cast<int32_t>(l % J);
-  p.jidx = hn::Load(di, lane_joint);
-  const VI advance = hn::Set(di, static_cast<int32_t>(N % J));
-  const VI jv = hn::Set(di, J);
-
+  Params<kUniform> p{d, di, 0};
   const int32_t step = static_cast<int32_t>(N % J);
   const auto advance_joints = [&] {
     if constexpr (!kUniform) {
-      VI next = hn::Add(p.jidx, advance);
-      p.jidx = hn::IfThenElse(hn::Lt(next, jv), next, hn::Sub(next, jv));
       p.j0 += step;
       if (p.j0 >= J) p.j0 -= J;
     }
@@ -811,11 +799,11 @@ void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
     return;
   }
   // Many frames: joint-major blocks of Lanes frames; the remaining frames
-  // (and single-frame batches) gather each lane's own joint parameters.
+  // (and single-frame batches) load each lane's own joint parameters.
   const size_t N = hn::Lanes(D());
   const size_t frames = count / J;
   size_t f = 0;
-  if (N > 1 && J <= kMaxJointMajorJoints) {
+  if (N > 1) {
     for (; f + N <= frames; f += N) EvaluateJointMajor(cd, in, f, proj, out);
   }
   if (f < frames) {
