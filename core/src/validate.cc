@@ -13,6 +13,15 @@ namespace {
 
 std::string Deg(double v) { return absl::StrFormat("%g", v); }
 
+/// The smallest polar angle of a vertex and the smallest ellipse half angle,
+/// in degrees. Below it a float32 limit degenerates: an ellipse's 1/a^2
+/// overflows (a < ~1e-17 deg) and a polygon's vertices round onto +z
+/// (polar < ~1e-36 deg), which gave non-finite clamps (fuzz finding
+/// 2026-12-12). 0.001 deg is still ~140 times the angular resolution of a
+/// float32 unit quaternion (2 * 2^-24 rad = 7e-6 deg), so a limit this tight
+/// is a lock, not a rounding artifact.
+constexpr double kMinAngleDeg = 1e-3;
+
 absl::Status JointError(const std::string& joint, const std::string& what) {
   return absl::InvalidArgumentError(
       absl::StrCat("joint \"", joint, "\": ", what));
@@ -64,10 +73,10 @@ absl::Status CheckPolygon(const std::string& joint, const SwingPolygon& p) {
       return JointError(
           joint, absl::StrCat("vertex ", i, ": azimuth_deg is not finite"));
     }
-    if (!(v.polar_deg > 0.0 && v.polar_deg < 180.0)) {
+    if (!(v.polar_deg >= kMinAngleDeg && v.polar_deg < 180.0)) {
       return JointError(joint, absl::StrCat("vertex ", i, ": polar_deg is ",
-                                            Deg(v.polar_deg),
-                                            ", must be in (0, 180)"));
+                                            Deg(v.polar_deg), ", must be in [",
+                                            Deg(kMinAngleDeg), ", 180)"));
     }
   }
   double total = 0.0;
@@ -100,9 +109,10 @@ absl::Status CheckEllipse(const std::string& joint, const SwingEllipse& e) {
     if (!std::isfinite(v)) {
       return JointError(joint, absl::StrCat("ellipse: ", name, " is not finite"));
     }
-    if (!(v > 0.0 && v < 180.0)) {
+    if (!(v >= kMinAngleDeg && v < 180.0)) {
       return JointError(joint, absl::StrCat("ellipse: ", name, " is ", Deg(v),
-                                            ", must be in (0, 180)"));
+                                            ", must be in [",
+                                            Deg(kMinAngleDeg), ", 180)"));
     }
   }
   return absl::OkStatus();

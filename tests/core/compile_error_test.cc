@@ -84,7 +84,9 @@ TEST(CompileErrors, PolygonWithMoreThan1024Vertices) {
 }
 
 TEST(CompileErrors, PolarAngleOutsideOpenInterval) {
-  for (double polar : {0.0, 180.0, -5.0, 190.0}) {
+  // Below 0.001 deg a float32 polygon degenerates (fuzz finding 2026-12-12:
+  // polar 1e-193 gave non-finite clamps).
+  for (double polar : {0.0, 180.0, -5.0, 190.0, 1e-193, 0.000999}) {
     SwingPolygon p = Pentagon();
     p.vertices[2].polar_deg = polar;
     ExpectError(SetWith(Joint("neck", p)), "neck",
@@ -141,7 +143,10 @@ TEST(CompileErrors, NonFinitePolygonValues) {
 }
 
 TEST(CompileErrors, EllipseHalfAnglesOutsideOpenInterval) {
-  for (double bad : {0.0, 180.0, -10.0, 200.0, kNaN, kInf}) {
+  // Below 0.001 deg 1/a^2 overflows float32 (fuzz finding 2026-12-12: half
+  // angles near 1e-193 gave non-finite clamps).
+  for (double bad : {0.0, 180.0, -10.0, 200.0, kNaN, kInf, 1e-193, 1e-30,
+                     0.000999}) {
     ExpectError(SetWith(Joint("l_hip", SwingEllipse{bad, 30})), "l_hip",
                 {Field("half_angle_x")});
     ExpectError(SetWith(Joint("l_hip", SwingEllipse{30, bad})), "l_hip",
@@ -221,10 +226,11 @@ TEST(CompileErrors, TheFirstInvalidJointIsTheOneNamed) {
 // Right at the edge of every rule: accepted.
 
 TEST(CompileAccepts, LimitsAtTheEdgeOfEveryRule) {
-  // Gaps 179.9, 179.9, 0.2; polar just inside (0, 180); listed across 0.
+  // Gaps 179.9, 179.9, 0.2; polar at the ends of [0.001, 180); listed across 0.
   ExpectCompiles(SetWith(
       Joint("a", SwingPolygon{{{0.001, 350}, {179.999, 169.9}, {90, 349.8}}})));
   ExpectCompiles(SetWith(Joint("b", SwingEllipse{179.9, 0.1})));
+  ExpectCompiles(SetWith(Joint("b", SwingEllipse{0.001, 179.999})));
   ExpectCompiles(SetWith(Joint("c", SwingNone{}, TwistRange{-180, 180})));
   ExpectCompiles(SetWith(Joint("d", SwingNone{}, TwistRange{25, 25})));
   // Frames rounded to float from a unit quaternion.

@@ -166,7 +166,7 @@ func (x *Quat) GetW() float32 {
 // reference axis a' (the image of +z) in the constraint frame.
 type KeyOrientation struct {
 	state protoimpl.MessageState `protogen:"open.v1"`
-	// Angle between +z and a', in degrees; must be in (0, 180).
+	// Angle between +z and a', in degrees; must be in [0.001, 180).
 	PolarDeg float64 `protobuf:"fixed64,1,opt,name=polar_deg,json=polarDeg,proto3" json:"polar_deg,omitempty"`
 	// Azimuth of a', measured from +x toward +y, in degrees.
 	AzimuthDeg    float64 `protobuf:"fixed64,2,opt,name=azimuth_deg,json=azimuthDeg,proto3" json:"azimuth_deg,omitempty"`
@@ -271,9 +271,9 @@ func (x *SwingPolygon) GetVertices() []*KeyOrientation {
 // f(alpha) = a*b / sqrt((b*cos(alpha))^2 + (a*sin(alpha))^2).
 type SwingEllipse struct {
 	state protoimpl.MessageState `protogen:"open.v1"`
-	// a: the largest swing of a' toward +x and -x, in degrees, in (0, 180).
+	// a: the largest swing of a' toward +x and -x, in degrees, in [0.001, 180).
 	HalfAngleXDeg float64 `protobuf:"fixed64,1,opt,name=half_angle_x_deg,json=halfAngleXDeg,proto3" json:"half_angle_x_deg,omitempty"`
-	// b: the largest swing of a' toward +y and -y, in degrees, in (0, 180).
+	// b: the largest swing of a' toward +y and -y, in degrees, in [0.001, 180).
 	HalfAngleYDeg float64 `protobuf:"fixed64,2,opt,name=half_angle_y_deg,json=halfAngleYDeg,proto3" json:"half_angle_y_deg,omitempty"`
 	unknownFields protoimpl.UnknownFields
 	sizeCache     protoimpl.SizeCache

@@ -33,7 +33,7 @@ struct KeyOrientation {
 
 /// Key orientations joined by minor great arcs, counter-clockwise seen from
 /// +z (increasing azimuth, winding once around +z), each azimuth gap in
-/// (0, 180) degrees and each polar angle in (0, 180) degrees: exactly the
+/// (0, 180) degrees and each polar angle in [0.001, 180) degrees: exactly the
 /// spherical polygons star-shaped about +z, for which the paper's g(phi) is a
 /// function.
 struct SwingPolygon {
@@ -41,7 +41,7 @@ struct SwingPolygon {
 };
 
 /// f(alpha) = a*b / sqrt((b cos alpha)^2 + (a sin alpha)^2), with a the
-/// largest swing toward +-x and b toward +-y, both in (0, 180) degrees.
+/// largest swing toward +-x and b toward +-y, both in [0.001, 180) degrees.
 struct SwingEllipse {
   double half_angle_x_deg = 0.0;
   double half_angle_y_deg = 0.0;
