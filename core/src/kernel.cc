@@ -27,9 +27,12 @@
 /// Speed (bench/RESULTS.md): no divide or square-root instruction on the
 /// common path (reciprocal estimates with Newton steps); a polygon whose
 /// edges fit in kMaxTableVectors vectors is read by in-register permutation
-/// (a gather costs about a cycle per lane); the stages run over blocks of
-/// kBlock vectors so that the latency of one overlaps the others; many-frame
-/// batches are transposed joint-major through a stack buffer.
+/// (a gather costs about a cycle per lane), on AVX-512 two vectors per
+/// permutation, and so are a joint's bins when it has at most 128; the stages
+/// run over blocks of kBlock vectors (unrolled) so that the latency of one
+/// overlaps the others; many-frame batches are transposed joint-major through
+/// a stack buffer; the loops are compiled once per output mode (check,
+/// clamp, any), so that a check or a clamp tests no other output per vector.
 #include <cstring>
 
 #undef HWY_TARGET_INCLUDE
@@ -135,11 +138,32 @@ HWY_INLINE V Atan2Pos(D d, V y, V x) {
 constexpr size_t kMaxTableVectors = 8;
 
 /// t[local] per lane from `ntab` consecutive vectors at t (local in
-/// [0, ntab Lanes)): one in-register permutation per vector, no gather.
+/// [0, ntab Lanes)): one in-register permutation per vector, no gather; on
+/// AVX-512 one two-table permutation (vpermi2ps, 32 entries) per pair.
 HWY_INLINE V TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
                          VI local) {
   const DI di;
   const size_t N = hn::Lanes(d);
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  // The permutation reads the low 5 bits of `local`: bit 4 picks the table.
+  const auto pair = [&](size_t k) {
+    return V{_mm512_permutex2var_ps(hn::LoadU(d, t + k * N).raw, local.raw,
+                                    hn::LoadU(d, t + (k + 1) * N).raw)};
+  };
+  if (ntab >= 2) {
+    V r = pair(0);
+    for (size_t k = 2; k < ntab; k += 2) {
+      const V part = k + 1 < ntab
+                         ? pair(k)
+                         : V{_mm512_permutexvar_ps(
+                               local.raw, hn::LoadU(d, t + k * N).raw)};
+      const M upper = hn::RebindMask(
+          d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
+      r = hn::IfThenElse(upper, part, r);
+    }
+    return r;
+  }
+#endif
   const auto ix = hn::IndicesFromVec(
       d, hn::And(local, hn::Set(di, static_cast<int32_t>(N - 1))));
   V r = hn::TableLookupLanes(hn::LoadU(d, t), ix);
@@ -187,13 +211,27 @@ struct Outputs {
   float* clamped;
 };
 
+/// Which outputs a call asks for, fixed at compile time for the two common
+/// calls so that their loops carry no test of the other outputs: status only
+/// (check), status and clamped rotation (clamp), or any (kAny: tested per
+/// vector).
+enum OutputMode { kCheckOnly, kClampOnly, kAny };
+
 /// Where one vector of results goes: consecutive quaternions from `offset`.
+template <OutputMode kMode>
 struct ContiguousSink {
   const Outputs* outp;
   size_t offset;
-  bool swing_excess() const { return outp->swing_excess != nullptr; }
-  bool twist_excess() const { return outp->twist_excess != nullptr; }
-  bool clamped() const { return outp->clamped != nullptr; }
+  bool swing_excess() const {
+    return kMode == kAny && outp->swing_excess != nullptr;
+  }
+  bool twist_excess() const {
+    return kMode == kAny && outp->twist_excess != nullptr;
+  }
+  bool clamped() const {
+    if constexpr (kMode == kAny) return outp->clamped != nullptr;
+    return kMode == kClampOnly;
+  }
   HWY_INLINE void Status(VI bits) const {
     const hn::Rebind<uint8_t, DI> du8;
     hn::StoreU(hn::DemoteTo(du8, bits), du8, outp->status + offset);
@@ -360,8 +398,23 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
         hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
     VI bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
     bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
-    VI e =
-        hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+    // With AVX-512, one joint's bins (a power of two >= 64 entries) of at
+    // most kMaxTableVectors vectors are read by permutation, as its edges.
+    size_t nbins = 0;
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    if constexpr (kUniform) {
+      const size_t count = static_cast<size_t>(jt.bin_last[p.j0]) + 1;
+      if (count <= kMaxTableVectors * Lanes(d)) nbins = count / Lanes(d);
+    }
+#endif
+    VI e;
+    if (nbins != 0) {
+      const float* bt =
+          reinterpret_cast<const float*>(cd.bins.data() + jt.bin_offset[p.j0]);
+      e = hn::BitCast(di, TableLookup(d, bt, nbins, bin));
+    } else {
+      e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+    }
     V nx, ny, nz;
     // One joint whose edges fit in a few vectors: the edge tables are read
     // with in-register lookups (a gather costs about one cycle per lane).
@@ -617,9 +670,12 @@ HWY_INLINE void EvaluateBlock(const CompiledData& cd, const Params<kUniform>* p,
   State st[kB];
   const bool need_excess = out[0].swing_excess();
   const bool need_c = need_excess || out[0].clamped();
+#pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b) StageInput<kUniform>(cd, p[b], q[b], st[b]);
+#pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b)
     StageSwing<kUniform>(cd, p[b], proj, need_c, need_excess, st[b]);
+#pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b)
     StageOutput<kUniform>(cd, p[b], st[b], out[b]);
 }
@@ -632,7 +688,7 @@ HWY_INLINE void EvaluateVector(const CompiledData& cd,
   EvaluateBlock<1, kUniform, Sink>(cd, &p, &q, proj, &out);
 }
 
-template <bool kUniform>
+template <bool kUniform, OutputMode kMode>
 HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
                                    const Params<kUniform>& p,
                                    const float* HWY_RESTRICT in,
@@ -640,7 +696,7 @@ HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
                                    size_t offset) {
   Quat4 q;
   hn::LoadInterleaved4(D(), in, q.x, q.y, q.z, q.w);
-  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink{&out, offset});
+  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink<kMode>{&out, offset});
 }
 
 /// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its
@@ -651,8 +707,10 @@ HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
 /// lane, a copy a fraction); the results go back the same way.
 constexpr size_t kJointChunk = 32;
 
+template <OutputMode kMode>
 void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
                         size_t f0, Projection proj, const Outputs& out) {
+  using Sink = ContiguousSink<kMode>;
   const D d;
   const DI di;
   const size_t N = hn::Lanes(d);
@@ -686,26 +744,25 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
       for (size_t j = 0; j < nj; ++j)
         std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
     }
-    const auto load = [&](size_t j, Params<true>& p, Quat4& q,
-                          ContiguousSink& sink) {
+    const auto load = [&](size_t j, Params<true>& p, Quat4& q, Sink& sink) {
       p = Params<true>{d, di, static_cast<int32_t>(j0 + j)};
       hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
-      sink = ContiguousSink{&scratch, j * N};
+      sink = Sink{&scratch, j * N};
     };
     size_t j = 0;
     for (; j + kBlock <= nj; j += kBlock) {
       Params<true> p[kBlock];
       Quat4 q[kBlock];
-      ContiguousSink sink[kBlock] = {};
+      Sink sink[kBlock] = {};
       for (size_t b = 0; b < kBlock; ++b) load(j + b, p[b], q[b], sink[b]);
-      EvaluateBlock<kBlock, true, ContiguousSink>(cd, p, q, proj, sink);
+      EvaluateBlock<kBlock, true, Sink>(cd, p, q, proj, sink);
     }
     for (; j < nj; ++j) {
       Params<true> p;
       Quat4 q;
-      ContiguousSink sink{&scratch, 0};
+      Sink sink{&scratch, 0};
       load(j, p, q, sink);
-      EvaluateBlock<1, true, ContiguousSink>(cd, &p, &q, proj, &sink);
+      EvaluateBlock<1, true, Sink>(cd, &p, &q, proj, &sink);
     }
     for (size_t l = 0; l < N; ++l) {
       const size_t o = (f0 + l) * J + j0;
@@ -726,9 +783,10 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
   }
 }
 
-template <bool kUniform>
+template <bool kUniform, OutputMode kMode>
 void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
                  size_t count, Projection proj, const Outputs& out) {
+  using Sink = ContiguousSink<kMode>;
   const D d;
   const DI di;
   const size_t N = hn::Lanes(d);
@@ -751,18 +809,18 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
     }
     Params<kUniform> pb[kBlock];
     Quat4 q[kBlock];
-    ContiguousSink sink[kBlock] = {};
+    Sink sink[kBlock] = {};
     for (size_t b = 0; b < kBlock; ++b) {
       pb[b] = p;
       advance_joints();
       hn::LoadInterleaved4(d, in + 4 * (i + b * N), q[b].x, q[b].y, q[b].z,
                            q[b].w);
-      sink[b] = ContiguousSink{&out, i + b * N};
+      sink[b] = Sink{&out, i + b * N};
     }
-    EvaluateBlock<kBlock, kUniform, ContiguousSink>(cd, pb, q, proj, sink);
+    EvaluateBlock<kBlock, kUniform, Sink>(cd, pb, q, proj, sink);
   }
   for (; i + N <= count; i += N) {
-    EvaluateContiguous<kUniform>(cd, p, in + 4 * i, proj, out, i);
+    EvaluateContiguous<kUniform, kMode>(cd, p, in + 4 * i, proj, out, i);
     advance_joints();
   }
   if (i == count) return;
@@ -779,7 +837,7 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   std::memcpy(qbuf, in + 4 * i, rem * 4 * sizeof(float));
   Outputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
                out.twist_excess ? tbuf : nullptr, out.clamped ? cbuf : nullptr};
-  EvaluateContiguous<kUniform>(cd, p, qbuf, proj, tail, 0);
+  EvaluateContiguous<kUniform, kMode>(cd, p, qbuf, proj, tail, 0);
   std::memcpy(out.status + i, stbuf, rem);
   if (out.swing_excess)
     std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
@@ -789,13 +847,16 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
     std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
 }
 
-void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
-                    Projection proj, uint8_t* status, float* swing_excess,
-                    float* twist_excess, float* clamped) {
-  const Outputs out{status, swing_excess, twist_excess, clamped};
+template <OutputMode kMode>
+void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
+                  Projection proj, const Outputs& out) {
+  uint8_t* const status = out.status;
+  float* const swing_excess = out.swing_excess;
+  float* const twist_excess = out.twist_excess;
+  float* const clamped = out.clamped;
   const size_t J = cd.joint_count;
   if (J == 1) {
-    EvaluateAll<true>(cd, in, count, proj, out);
+    EvaluateAll<true, kMode>(cd, in, count, proj, out);
     return;
   }
   // Many frames: joint-major blocks of Lanes frames; the remaining frames
@@ -804,14 +865,28 @@ void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
   const size_t frames = count / J;
   size_t f = 0;
   if (N > 1) {
-    for (; f + N <= frames; f += N) EvaluateJointMajor(cd, in, f, proj, out);
+    for (; f + N <= frames; f += N)
+      EvaluateJointMajor<kMode>(cd, in, f, proj, out);
   }
   if (f < frames) {
     const Outputs rest{status + f * J,
                        swing_excess ? swing_excess + f * J : nullptr,
                        twist_excess ? twist_excess + f * J : nullptr,
                        clamped ? clamped + 4 * f * J : nullptr};
-    EvaluateAll<false>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);
+    EvaluateAll<false, kMode>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);
+  }
+}
+
+void EvaluateKernel(const CompiledData& cd, const float* in, size_t count,
+                    Projection proj, uint8_t* status, float* swing_excess,
+                    float* twist_excess, float* clamped) {
+  const Outputs out{status, swing_excess, twist_excess, clamped};
+  if (swing_excess != nullptr || twist_excess != nullptr) {
+    EvaluateMode<kAny>(cd, in, count, proj, out);
+  } else if (clamped != nullptr) {
+    EvaluateMode<kClampOnly>(cd, in, count, proj, out);
+  } else {
+    EvaluateMode<kCheckOnly>(cd, in, count, proj, out);
   }
 }
 
