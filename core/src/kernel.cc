@@ -3,8 +3,8 @@
 // dispatched at run time.
 //
 /// Per quaternion q (x, y, z, w), in lanes, with no trigonometric call and no
-/// allocation (the only polynomial is Highway's atan for excess angles and
-/// its sin/cos for an ellipse's clamp point):
+/// allocation (the only polynomials are Highway's atan for excess angles and
+/// SinCosHalf of an ellipse's boundary angle):
 ///  1. hygiene: m = max|q_i|; invalid if non-finite or |q| < 1e-6, renormalized
 ///     if ||q| - 1| > 1e-3 (|q| = m |q/m|, so huge components do not overflow);
 ///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0 (or w = 0 and z < 0);
@@ -17,8 +17,10 @@
 ///     cross-product test steps to the next edge when the bin holds a vertex);
 ///     inside iff a' . n_e >= 0; the radial clamp point is the meridian plane
 ///     (normal z x h) cut with the edge plane: c ~ (n_z h, -(n_xy . h));
-///     ellipse: psi = 2 atan2(|(x, y)|, s), inside iff
-///     psi^2 (cos^2 alpha / a^2 + sin^2 alpha / b^2) <= 1, c at polar angle f;
+///     ellipse: f = (cos^2 alpha / a^2 + sin^2 alpha / b^2)^-1/2, the
+///     boundary's swing at azimuth alpha; with psi = 2 atan2(|(x, y)|, s),
+///     inside iff psi <= f, i.e. |(x, y)| cos(f/2) <= s sin(f/2); c at polar
+///     angle f;
 ///  6. clamp: c turned kInwardBias toward z along its meridian, swing' = the
 ///     direct rotation z -> c, twist' = the nearer end moved kClampBiasRad
 ///     inside, q_c' = swing' twist', output P q_c' C^-1 in the input's
@@ -132,6 +134,27 @@ HWY_INLINE V Atan2Pos(D d, V y, V x) {
   r = hn::IfThenElse(hn::Lt(x, hn::Zero(d)),
                      hn::Sub(hn::Set(d, 3.141592653589793f), r), r);
   return r;
+}
+
+/// sin(f/2) and cos(f/2) for f in [0, pi]: Taylor polynomials in (f/2)^2
+/// through x^11 and x^12, whose first omitted terms are below 6e-8 on
+/// [0, pi/2], one float rounding; no range reduction.
+HWY_INLINE void SinCosHalf(D d, V f, V& s, V& c) {
+  const V x = hn::Mul(f, hn::Set(d, 0.5f));
+  const V x2 = hn::Mul(x, x);
+  V ps = hn::Set(d, -2.5052108385e-8f);                    // -1/11!
+  ps = hn::MulAdd(ps, x2, hn::Set(d, 2.7557319224e-6f));   // 1/9!
+  ps = hn::MulAdd(ps, x2, hn::Set(d, -1.9841269841e-4f));  // -1/7!
+  ps = hn::MulAdd(ps, x2, hn::Set(d, 8.3333333333e-3f));   // 1/5!
+  ps = hn::MulAdd(ps, x2, hn::Set(d, -1.6666666667e-1f));  // -1/3!
+  s = hn::MulAdd(hn::Mul(ps, x2), x, x);
+  V pc = hn::Set(d, 2.0876756988e-9f);                     // 1/12!
+  pc = hn::MulAdd(pc, x2, hn::Set(d, -2.7557319224e-7f));  // -1/10!
+  pc = hn::MulAdd(pc, x2, hn::Set(d, 2.4801587302e-5f));   // 1/8!
+  pc = hn::MulAdd(pc, x2, hn::Set(d, -1.3888888889e-3f));  // -1/6!
+  pc = hn::MulAdd(pc, x2, hn::Set(d, 4.1666666667e-2f));   // 1/4!
+  pc = hn::MulAdd(pc, x2, hn::Set(d, -0.5f));
+  c = hn::MulAdd(pc, x2, hn::Set(d, 1.0f));
 }
 
 /// Tables of at most this many vectors are read with in-register lookups.
@@ -474,16 +497,22 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
     const V hinv = RSqrt(d, hn::IfThenElse(flat, one, hn2));
     const V ca = hn::IfThenElse(flat, one, hn::Mul(hx, hinv));
     const V sa = hn::IfThenZeroElse(flat, hn::Mul(hy, hinv));
-    const V psi = hn::Mul(two, Atan2Pos(d, SqrtFast(d, st.r2), st.s));
     const V qe = hn::MulAdd(hn::Mul(ca, ca), p.F(jt.inv_a2),
                             hn::Mul(hn::Mul(sa, sa), p.F(jt.inv_b2)));
-    const M ell_in = hn::Le(hn::Mul(hn::Mul(psi, psi), qe), one);
+    // f = 1 / sqrt(qe) is the boundary's swing at this azimuth, in (0, pi)
+    // (lanes of other kinds have qe = 0: any f). psi <= f  <=>
+    // tan(psi/2) = |(x, y)| / s <= tan(f/2), without the atan of psi.
+    const V f = RSqrt(d, hn::IfThenElse(hn::Eq(qe, zero), one, qe));
+    V sh, ch;
+    SinCosHalf(d, f, sh, ch);
+    const M ell_in = hn::Le(hn::Mul(SqrtFast(d, st.r2), ch), hn::Mul(st.s, sh));
     const M is_ell =
         hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
     swing_in = hn::Or(hn::And(is_ell, ell_in), hn::AndNot(is_ell, swing_in));
     if (need_c) {
-      const V f = RSqrt(d, hn::IfThenElse(hn::Eq(qe, zero), one, qe));
-      const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
+      // sin f = 2 sin(f/2) cos(f/2), cos f = cos^2(f/2) - sin^2(f/2).
+      const V sf = hn::Mul(two, hn::Mul(sh, ch));
+      const V cf = hn::Mul(hn::Sub(ch, sh), hn::Add(ch, sh));
       cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
       cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
       cz = hn::IfThenElse(is_ell, cf, cz);
@@ -723,7 +752,7 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
   // Local copies: the compiler cannot know that the stores below leave
   // `out` itself unchanged.
   uint8_t* const status = out.status;
-  float* const clamped = out.clamped;
+  float* const clamped = kMode == kCheckOnly ? nullptr : out.clamped;
   const Outputs scratch{stbuf, out.swing_excess ? sbuf : nullptr,
                         out.twist_excess ? tbuf : nullptr,
                         out.clamped ? cbuf : nullptr};
@@ -741,6 +770,7 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
           __builtin_prefetch(
               reinterpret_cast<char*>(clamped + (src - in) + ahead) + k, 1);
       }
+#pragma GCC unroll 8
       for (size_t j = 0; j < nj; ++j)
         std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
     }
@@ -766,8 +796,10 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
     }
     for (size_t l = 0; l < N; ++l) {
       const size_t o = (f0 + l) * J + j0;
+#pragma GCC unroll 8
       for (size_t k = 0; k < nj; ++k) status[o + k] = stbuf[k * N + l];
       if (clamped != nullptr) {
+#pragma GCC unroll 8
         for (size_t k = 0; k < nj; ++k)
           std::memcpy(clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
       }
