@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test bench bench-service bench-report format clean image test-image test-manifests \
+.PHONY: all deps configure build run test bench bench-service bench-report bench-icount format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -42,6 +42,10 @@ bench-service: build
 
 bench-report: build
 	BUILD=$(BUILD) bench/report.sh
+
+## The kernel's instructions per quaternion under callgrind (AVX2 path).
+bench-icount: build
+	BUILD=$(BUILD) bench/kernel_icount.sh
 
 ## The container image (docker/Dockerfile), with docker where an engine answers,
 ## podman otherwise: docker/build.sh. IMAGE names it.
