@@ -38,11 +38,25 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
     for (size_t f = 0; f < count; ++f) violating += (out.status[f] & kStatusOutside) != 0;
     return violating;
   }
+  // A frame violates when any of its J status bytes has an outside bit: with
+  // J >= 8, OR the frame's bytes 8 at a time (the last word overlapping the
+  // one before; OR does not mind), then test every byte of the result.
+  constexpr uint64_t kOutsideBytes = 0x0101010101010101ull * kStatusOutside;
   for (size_t f = 0; f < in.frame_count; ++f) {
-    uint8_t any = 0;
     const uint8_t* st = out.status + f * J;
-    for (size_t j = 0; j < J; ++j) any |= st[j];
-    violating += (any & kStatusOutside) != 0;
+    uint64_t any = 0;
+    if (J >= 8) {
+      uint64_t w;
+      for (size_t j = 0; j + 8 <= J; j += 8) {
+        std::memcpy(&w, st + j, 8);
+        any |= w;
+      }
+      std::memcpy(&w, st + J - 8, 8);
+      any |= w;
+    } else {
+      for (size_t j = 0; j < J; ++j) any |= st[j];
+    }
+    violating += (any & kOutsideBytes) != 0;
   }
   return violating;
 }

@@ -67,7 +67,7 @@ constexpr float kInwardBias = 1e-6f;
 /// How far ahead of the kernel the input is prefetched.
 constexpr size_t kPrefetchBytes = 2048;
 /// Vectors per block: each stage runs over a block before the next.
-constexpr size_t kBlock = 2;
+constexpr size_t kBlock = 3;
 
 struct Quat4 {
   V x, y, z, w;
