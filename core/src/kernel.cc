@@ -3,8 +3,9 @@
 // dispatched at run time.
 //
 /// Per quaternion q (x, y, z, w), in lanes, with no trigonometric call and no
-/// allocation (the only polynomials are Highway's atan for excess angles and
-/// SinCosHalf of an ellipse's boundary angle):
+/// allocation (the only polynomials are Highway's atan for excess angles,
+/// SinCosHalf for an ellipse's verdict and Highway's sin and cos for its
+/// clamp point):
 ///  1. hygiene: m = max|q_i|; invalid if non-finite or |q| < 1e-6, renormalized
 ///     if ||q| - 1| > 1e-3 (|q| = m |q/m|, so huge components do not overflow);
 ///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0 (or w = 0 and z < 0);
@@ -136,25 +137,32 @@ HWY_INLINE V Atan2Pos(D d, V y, V x) {
   return r;
 }
 
-/// sin(f/2) and cos(f/2) for f in [0, pi]: Taylor polynomials in (f/2)^2
-/// through x^11 and x^12, whose first omitted terms are below 6e-8 on
-/// [0, pi/2], one float rounding; no range reduction.
+/// sin(f/2) and cos(f/2) for f in [0, pi], each to about an ulp: x = f/2 in
+/// [0, pi/2] is folded to y = min(x, pi/2 - x) in [0, pi/4] (pi/2 in two
+/// parts, so y is exact), where Taylor polynomials through y^11 and y^10 are
+/// within 2e-10; the two swap back where x > pi/4. No cancellation near
+/// f = pi, where the clamp's 1 + cos f is small.
 HWY_INLINE void SinCosHalf(D d, V f, V& s, V& c) {
   const V x = hn::Mul(f, hn::Set(d, 0.5f));
-  const V x2 = hn::Mul(x, x);
+  const M upper = hn::Gt(x, hn::Set(d, 0.78539816339744831f));
+  const V folded = hn::Add(hn::Sub(hn::Set(d, 1.5707963705062866f), x),
+                           hn::Set(d, -4.3711388286737929e-8f));
+  const V y = hn::IfThenElse(upper, folded, x);
+  const V y2 = hn::Mul(y, y);
   V ps = hn::Set(d, -2.5052108385e-8f);                    // -1/11!
-  ps = hn::MulAdd(ps, x2, hn::Set(d, 2.7557319224e-6f));   // 1/9!
-  ps = hn::MulAdd(ps, x2, hn::Set(d, -1.9841269841e-4f));  // -1/7!
-  ps = hn::MulAdd(ps, x2, hn::Set(d, 8.3333333333e-3f));   // 1/5!
-  ps = hn::MulAdd(ps, x2, hn::Set(d, -1.6666666667e-1f));  // -1/3!
-  s = hn::MulAdd(hn::Mul(ps, x2), x, x);
-  V pc = hn::Set(d, 2.0876756988e-9f);                     // 1/12!
-  pc = hn::MulAdd(pc, x2, hn::Set(d, -2.7557319224e-7f));  // -1/10!
-  pc = hn::MulAdd(pc, x2, hn::Set(d, 2.4801587302e-5f));   // 1/8!
-  pc = hn::MulAdd(pc, x2, hn::Set(d, -1.3888888889e-3f));  // -1/6!
-  pc = hn::MulAdd(pc, x2, hn::Set(d, 4.1666666667e-2f));   // 1/4!
-  pc = hn::MulAdd(pc, x2, hn::Set(d, -0.5f));
-  c = hn::MulAdd(pc, x2, hn::Set(d, 1.0f));
+  ps = hn::MulAdd(ps, y2, hn::Set(d, 2.7557319224e-6f));   // 1/9!
+  ps = hn::MulAdd(ps, y2, hn::Set(d, -1.9841269841e-4f));  // -1/7!
+  ps = hn::MulAdd(ps, y2, hn::Set(d, 8.3333333333e-3f));   // 1/5!
+  ps = hn::MulAdd(ps, y2, hn::Set(d, -1.6666666667e-1f));  // -1/3!
+  const V sy = hn::MulAdd(hn::Mul(ps, y2), y, y);
+  V pc = hn::Set(d, -2.7557319224e-7f);                    // -1/10!
+  pc = hn::MulAdd(pc, y2, hn::Set(d, 2.4801587302e-5f));   // 1/8!
+  pc = hn::MulAdd(pc, y2, hn::Set(d, -1.3888888889e-3f));  // -1/6!
+  pc = hn::MulAdd(pc, y2, hn::Set(d, 4.1666666667e-2f));   // 1/4!
+  pc = hn::MulAdd(pc, y2, hn::Set(d, -0.5f));
+  const V cy = hn::MulAdd(pc, y2, hn::Set(d, 1.0f));
+  s = hn::IfThenElse(upper, cy, sy);
+  c = hn::IfThenElse(upper, sy, cy);
 }
 
 /// Tables of at most this many vectors are read with in-register lookups.
@@ -510,9 +518,11 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
         hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
     swing_in = hn::Or(hn::And(is_ell, ell_in), hn::AndNot(is_ell, swing_in));
     if (need_c) {
-      // sin f = 2 sin(f/2) cos(f/2), cos f = cos^2(f/2) - sin^2(f/2).
-      const V sf = hn::Mul(two, hn::Mul(sh, ch));
-      const V cf = hn::Mul(hn::Sub(ch, sh), hn::Add(ch, sh));
+      // Highway's sin and cos of f: cos f from (cos^2 - sin^2)(f/2) is as
+      // close, but the clamp's swing takes 1 + cos f, small near f = pi, and
+      // that form's rounding there moved a conformance vector 1.2e-4 deg
+      // (tol 1e-4). A swing from sin(f/2), cos(f/2) directly would avoid it.
+      const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
       cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
       cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
       cz = hn::IfThenElse(is_ell, cf, cz);
