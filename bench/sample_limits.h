@@ -43,7 +43,8 @@ inline std::vector<float> RandomQuats(size_t n, uint32_t seed) {
   std::vector<float> q(4 * n);
   for (size_t i = 0; i < n; ++i) {
     float v[4] = {g(rng), g(rng), g(rng), g(rng)};
-    const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+    const float inv =
+        1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
     for (int k = 0; k < 4; ++k) q[4 * i + k] = v[k] * inv;
   }
   return q;
@@ -61,14 +62,25 @@ inline LimitSetSpec Skeleton30() {
     JointLimitSpec l;
     l.joint = "joint" + std::to_string(j);
     switch (j % 3) {
-      case 0: l.swing = StarPolygon(5 + j, 100 + j); break;
-      case 1: l.swing = SwingEllipse{20.0 + 2 * j, 15.0 + j}; break;
-      default: if (j % 2) l.swing = SwingNone{}; else l.swing = StarPolygon(8, j); break;
+      case 0:
+        l.swing = StarPolygon(5 + j, 100 + j);
+        break;
+      case 1:
+        l.swing = SwingEllipse{20.0 + 2 * j, 15.0 + j};
+        break;
+      default:
+        if (j % 2)
+          l.swing = SwingNone{};
+        else
+          l.swing = StarPolygon(8, j);
+        break;
     }
     if (j % 4 != 3) l.twist = TwistRange{-20.0 - j, 10.0 + 2 * j};
     if (j % 3 == 0) {
-      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)), float(u(rng)) + 2.0f};
-      const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)),
+                    float(u(rng)) + 2.0f};
+      const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] +
+                                         v[2] * v[2] + v[3] * v[3]);
       l.parent_frame = {v[0] * inv, v[1] * inv, v[2] * inv, v[3] * inv};
     }
     s.joints.push_back(l);

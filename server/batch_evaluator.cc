@@ -61,8 +61,10 @@ absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
   EvalOutput out;
   out.status = reinterpret_cast<uint8_t*>(status->data());
   if (batch.report_excess()) {
-    out.swing_excess_deg = Uninitialized(result->mutable_swing_excess_deg(), quats);
-    out.twist_excess_deg = Uninitialized(result->mutable_twist_excess_deg(), quats);
+    out.swing_excess_deg =
+        Uninitialized(result->mutable_swing_excess_deg(), quats);
+    out.twist_excess_deg =
+        Uninitialized(result->mutable_twist_excess_deg(), quats);
   }
   if (batch.clamp()) {
     out.clamped = Uninitialized(result->mutable_rotations(), quats * 4);

@@ -76,7 +76,8 @@ class StreamReactor final
     bool read = false;
   };
   void MaybeStartReadLocked(PendingOps* ops) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-  void MaybeStartWriteLocked(PendingOps* ops) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void MaybeStartWriteLocked(PendingOps* ops)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void StartPending(const PendingOps& ops);
   /// Decides whether to finish now; the caller calls FinishWith() after
   /// unlocking.

@@ -16,7 +16,7 @@ namespace jointlimits::load {
 
 class LatencyHistogram {
  public:
-  static constexpr int kSubBits = 7;             // 128 buckets per octave
+  static constexpr int kSubBits = 7;  // 128 buckets per octave
   static constexpr uint64_t kHalf = 1u << kSubBits;
   static constexpr uint64_t kLinear = kHalf * 2;  // exact below this
   static constexpr int kBuckets = (64 - kSubBits) * int(kHalf) + int(kHalf);

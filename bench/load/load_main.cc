@@ -82,11 +82,11 @@ constexpr const char* kEvaluateMethod = "/jointlimits.v1.Constraints/Evaluate";
 // Options and scenarios.
 
 struct Scenario {
-  int S = 1;        ///< concurrent streams (unary: concurrent callers)
-  int W = 1;        ///< batches in flight per stream
-  int B = 1;        ///< frames per batch
-  int J = 30;       ///< joints per frame
-  int C = 1;        ///< channels (TCP connections); streams round-robin
+  int S = 1;           ///< concurrent streams (unary: concurrent callers)
+  int W = 1;           ///< batches in flight per stream
+  int B = 1;           ///< frames per batch
+  int J = 30;          ///< joints per frame
+  int C = 1;           ///< channels (TCP connections); streams round-robin
   bool unary = false;  ///< Evaluate calls instead of Stream
   bool clamp = false;
   bool report_excess = false;
@@ -152,9 +152,9 @@ std::vector<Scenario> ParseScenarios(const std::string& text,
         size_t used = 0;
         const long x = std::stol(v, &used);
         if (used != v.size() || x < lo || x > hi) {
-          throw std::runtime_error("scenario " + k + "=" + v + " out of range [" +
-                                   std::to_string(lo) + ", " +
-                                   std::to_string(hi) + "]");
+          throw std::runtime_error("scenario " + k + "=" + v +
+                                   " out of range [" + std::to_string(lo) +
+                                   ", " + std::to_string(hi) + "]");
         }
         return int(x);
       };
@@ -260,14 +260,15 @@ class SpawnedServer {
     const std::string data = dir_ + "/data";
     mkdir(data.c_str(), 0700);
     log_ = dir_ + "/server.log";
-    std::vector<std::string> args = {path_,      "--listen",    address_,
-                                     "--data-dir", data,        "--log-level",
+    std::vector<std::string> args = {path_,        "--listen", address_,
+                                     "--data-dir", data,       "--log-level",
                                      log_level};
     pid_ = fork();
     if (pid_ < 0) return false;
     if (pid_ == 0) {
       if (cpu >= 0 && !PinSelf(cpu)) {
-        std::fprintf(stderr, "jointlimits-load: cannot pin the server to cpu %d\n", cpu);
+        std::fprintf(
+            stderr, "jointlimits-load: cannot pin the server to cpu %d\n", cpu);
       }
       const int fd = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
       if (fd >= 0) {
@@ -402,7 +403,8 @@ v1::LimitSet GeneratedLimitSet(int J) {
         AddStarPolygon(5 + j, 100 + j, l->mutable_polygon());
         break;
       case 1:
-        l->mutable_ellipse()->set_half_angle_x_deg(std::min(20.0 + 2 * j, 170.0));
+        l->mutable_ellipse()->set_half_angle_x_deg(
+            std::min(20.0 + 2 * j, 170.0));
         l->mutable_ellipse()->set_half_angle_y_deg(std::min(15.0 + j, 170.0));
         break;
       default:
@@ -414,9 +416,10 @@ v1::LimitSet GeneratedLimitSet(int J) {
       l->mutable_twist()->set_max_deg(std::min(10.0 + 2 * j, 180.0));
     }
     if (j % 3 == 0) {
-      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)), float(u(rng)) + 2.0f};
-      const float inv =
-          1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)),
+                    float(u(rng)) + 2.0f};
+      const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] +
+                                         v[2] * v[2] + v[3] * v[3]);
       v1::Quat* q = l->mutable_parent_frame();
       q->set_x(v[0] * inv);
       q->set_y(v[1] * inv);
@@ -427,14 +430,16 @@ v1::LimitSet GeneratedLimitSet(int J) {
   return set;
 }
 
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address, int index) {
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address,
+                                           int index) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);
   args.SetMaxSendMessageSize(-1);
   // Each channel its own connection.
   args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   args.SetInt("jointlimits.load.channel", index);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(),
+                                   args);
 }
 
 /// Puts `set` (retrying while the server starts), or checks that `name`
@@ -445,7 +450,8 @@ int PrepareLimitSet(const std::shared_ptr<grpc::Channel>& channel,
   const auto give_up = Clock::now() + std::chrono::seconds(30);
   while (true) {
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(5));
     ctx.set_wait_for_ready(true);
     v1::LimitSet got;
     grpc::Status st;
@@ -462,9 +468,9 @@ int PrepareLimitSet(const std::shared_ptr<grpc::Channel>& channel,
     const bool retry = st.error_code() == grpc::StatusCode::UNAVAILABLE ||
                        st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED;
     if (!retry || Clock::now() > give_up) {
-      throw std::runtime_error(std::string(set ? "PutLimitSet" : "GetLimitSet") +
-                               " failed: " + std::to_string(st.error_code()) +
-                               " " + st.error_message());
+      throw std::runtime_error(
+          std::string(set ? "PutLimitSet" : "GetLimitSet") + " failed: " +
+          std::to_string(st.error_code()) + " " + st.error_message());
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -568,12 +574,23 @@ ResultShape Scan(const std::vector<grpc::Slice>& slices) {
     } else if (wire == 2) {
       if (!in.Varint(&v) || !in.Skip(v)) return r.malformed = true, r;
       switch (field) {
-        case 3: r.status_len = v; break;
-        case 4: r.swing_len = v; break;
-        case 5: r.twist_len = v; break;
-        case 6: r.rotations_len = v; break;
-        case 7: r.has_error = true; break;
-        default: break;
+        case 3:
+          r.status_len = v;
+          break;
+        case 4:
+          r.swing_len = v;
+          break;
+        case 5:
+          r.twist_len = v;
+          break;
+        case 6:
+          r.rotations_len = v;
+          break;
+        case 7:
+          r.has_error = true;
+          break;
+        default:
+          break;
       }
     } else if (wire == 5) {
       if (!in.Skip(4)) return r.malformed = true, r;
@@ -638,9 +655,12 @@ struct Expect {
 
 void Check(const ResultShape& r, uint64_t seq, const Expect& e, Tally* t) {
   if (r.malformed) return t->Error("malformed FrameResult");
-  if (r.has_error) return t->Error("FrameResult.error set (seq " + std::to_string(r.seq) + ")");
+  if (r.has_error)
+    return t->Error("FrameResult.error set (seq " + std::to_string(r.seq) +
+                    ")");
   if (r.seq != seq) {
-    return t->Error("seq " + std::to_string(r.seq) + ", want " + std::to_string(seq));
+    return t->Error("seq " + std::to_string(r.seq) + ", want " +
+                    std::to_string(seq));
   }
   if (r.status_len != e.status_len || r.rotations_len != e.rotations_len ||
       r.swing_len != e.excess_len || r.twist_len != e.excess_len) {
@@ -655,12 +675,18 @@ void Check(const ResultShape& r, uint64_t seq, const Expect& e, Tally* t) {
 class StreamClient final
     : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
-  StreamClient(grpc::GenericStub* stub, std::vector<grpc::Slice> payloads, int window,
-               const Expect& expect, const Window* w, const std::atomic<bool>* stop,
-               Latch* latch)
-      : payloads_(std::move(payloads)), window_(window), expect_(expect), w_(w),
-        stop_(stop), latch_(latch), sent_(size_t(window)) {
-    stub->PrepareBidiStreamingCall(&ctx_, kStreamMethod, grpc::StubOptions(), this);
+  StreamClient(grpc::GenericStub* stub, std::vector<grpc::Slice> payloads,
+               int window, const Expect& expect, const Window* w,
+               const std::atomic<bool>* stop, Latch* latch)
+      : payloads_(std::move(payloads)),
+        window_(window),
+        expect_(expect),
+        w_(w),
+        stop_(stop),
+        latch_(latch),
+        sent_(size_t(window)) {
+    stub->PrepareBidiStreamingCall(&ctx_, kStreamMethod, grpc::StubOptions(),
+                                   this);
   }
 
   void Go() {
@@ -716,7 +742,8 @@ class StreamClient final
         if (now >= w_->start && now < w_->stop) {
           ++tally_.completed;
           tally_.hist.Record(uint64_t(
-              std::chrono::duration_cast<std::chrono::nanoseconds>(now - sent).count()));
+              std::chrono::duration_cast<std::chrono::nanoseconds>(now - sent)
+                  .count()));
         }
       }
       write = PrepareWriteLocked();
@@ -731,8 +758,8 @@ class StreamClient final
     {
       std::lock_guard<std::mutex> l(mu_);
       if (!s.ok()) {
-        tally_.Error("stream ended with " + std::to_string(s.error_code()) + ": " +
-                     s.error_message());
+        tally_.Error("stream ended with " + std::to_string(s.error_code()) +
+                     ": " + s.error_message());
       } else if (inflight_ != 0) {
         tally_.Error("stream ended with batches unanswered");
       }
@@ -789,11 +816,17 @@ class StreamClient final
 /// W concurrent Evaluate calls, each reissued as soon as it completes.
 class UnaryCaller {
  public:
-  UnaryCaller(grpc::GenericStub* stub, std::vector<grpc::Slice> payloads, int window,
-              const Expect& expect, const Window* w, const std::atomic<bool>* stop,
-              Latch* latch)
-      : stub_(stub), payloads_(std::move(payloads)), expect_(expect), w_(w),
-        stop_(stop), latch_(latch), outstanding_(window), slots_(size_t(window)) {}
+  UnaryCaller(grpc::GenericStub* stub, std::vector<grpc::Slice> payloads,
+              int window, const Expect& expect, const Window* w,
+              const std::atomic<bool>* stop, Latch* latch)
+      : stub_(stub),
+        payloads_(std::move(payloads)),
+        expect_(expect),
+        w_(w),
+        stop_(stop),
+        latch_(latch),
+        outstanding_(window),
+        slots_(size_t(window)) {}
 
   void Go() {
     for (size_t i = 0; i < slots_.size(); ++i) Issue(i);
@@ -824,12 +857,14 @@ class UnaryCaller {
       s.previous = std::move(s.ctx);
       s.ctx = std::make_unique<grpc::ClientContext>();
     }
-    grpc::Slice parts[2] = {SeqSlice(s.seq), payloads_[s.seq % payloads_.size()]};
+    grpc::Slice parts[2] = {SeqSlice(s.seq),
+                            payloads_[s.seq % payloads_.size()]};
     grpc::ByteBuffer next(parts, 2);
     s.request.Swap(&next);
     s.sent = Clock::now();
-    stub_->UnaryCall(s.ctx.get(), kEvaluateMethod, grpc::StubOptions(), &s.request,
-                     &s.response, [this, i](grpc::Status st) { Done(i, std::move(st)); });
+    stub_->UnaryCall(s.ctx.get(), kEvaluateMethod, grpc::StubOptions(),
+                     &s.request, &s.response,
+                     [this, i](grpc::Status st) { Done(i, std::move(st)); });
   }
 
   void Done(size_t i, grpc::Status st) {
@@ -849,15 +884,16 @@ class UnaryCaller {
     {
       std::lock_guard<std::mutex> l(mu_);
       if (!st.ok()) {
-        tally_.Error("Evaluate failed: " + std::to_string(st.error_code()) + " " +
-                     st.error_message());
+        tally_.Error("Evaluate failed: " + std::to_string(st.error_code()) +
+                     " " + st.error_message());
       } else {
         Check(shape, s.seq, expect_, &tally_);
         ++tally_.all;
         if (now >= w_->start && now < w_->stop) {
           ++tally_.completed;
           tally_.hist.Record(uint64_t(
-              std::chrono::duration_cast<std::chrono::nanoseconds>(now - s.sent).count()));
+              std::chrono::duration_cast<std::chrono::nanoseconds>(now - s.sent)
+                  .count()));
         }
       }
       again = st.ok() && !stop_->load(std::memory_order_relaxed);
@@ -886,15 +922,16 @@ class UnaryCaller {
 struct Server {
   std::string label;
   std::string address;
-  SpawnedServer* spawned = nullptr;  ///< null for --target
-  pid_t pid = -1;                    ///< for its CPU time, when known
+  SpawnedServer* spawned = nullptr;           ///< null for --target
+  pid_t pid = -1;                             ///< for its CPU time, when known
   std::map<int, std::string> set_for_joints;  ///< J -> limit set name
 };
 
 Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   // The limit set.
   std::vector<std::shared_ptr<grpc::Channel>> channels;
-  for (int c = 0; c < s.C; ++c) channels.push_back(MakeChannel(server.address, c));
+  for (int c = 0; c < s.C; ++c)
+    channels.push_back(MakeChannel(server.address, c));
   std::string set_name = o.limit_set;
   if (set_name.empty()) {
     auto it = server.set_for_joints.find(s.J);
@@ -907,20 +944,24 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   } else if (!server.set_for_joints.count(-1)) {
     const int j = PrepareLimitSet(channels[0], nullptr, set_name);
     if (j != s.J) {
-      throw std::runtime_error("limit set " + set_name + " has " + std::to_string(j) +
-                               " joints; the scenario says J=" + std::to_string(s.J));
+      throw std::runtime_error(
+          "limit set " + set_name + " has " + std::to_string(j) +
+          " joints; the scenario says J=" + std::to_string(s.J));
     }
   }
   for (auto& ch : channels) {
-    if (!ch->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10))) {
+    if (!ch->WaitForConnected(std::chrono::system_clock::now() +
+                              std::chrono::seconds(10))) {
       throw std::runtime_error("cannot connect to " + server.address);
     }
   }
   std::vector<std::unique_ptr<grpc::GenericStub>> stubs;
-  for (auto& ch : channels) stubs.push_back(std::make_unique<grpc::GenericStub>(ch));
+  for (auto& ch : channels)
+    stubs.push_back(std::make_unique<grpc::GenericStub>(ch));
 
   const uint64_t quats = uint64_t(s.B) * uint64_t(s.J);
-  const Expect expect{quats, s.clamp ? quats * 16 : 0, s.report_excess ? quats * 4 : 0};
+  const Expect expect{quats, s.clamp ? quats * 16 : 0,
+                      s.report_excess ? quats * 4 : 0};
   // Distinct random payloads per stream, fewer when batches are large.
   const uint64_t batch_bytes = quats * 16;
   const int variants = int(std::clamp<uint64_t>(
@@ -936,22 +977,24 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   for (int i = 0; i < s.S; ++i) {
     std::vector<grpc::Slice> payloads;
     for (int v = 0; v < variants; ++v) {
-      payloads.push_back(SerializedBatch(s, set_name, o.seed + 7919u * uint32_t(i) + uint32_t(v)));
+      payloads.push_back(SerializedBatch(
+          s, set_name, o.seed + 7919u * uint32_t(i) + uint32_t(v)));
     }
     request_bytes = payloads[0].size();
     grpc::GenericStub* stub = stubs[size_t(i % s.C)].get();
     if (s.unary) {
-      callers.push_back(std::make_unique<UnaryCaller>(stub, std::move(payloads), s.W,
-                                                      expect, &window, &stop, &latch));
+      callers.push_back(std::make_unique<UnaryCaller>(
+          stub, std::move(payloads), s.W, expect, &window, &stop, &latch));
     } else {
-      streams.push_back(std::make_unique<StreamClient>(stub, std::move(payloads), s.W,
-                                                       expect, &window, &stop, &latch));
+      streams.push_back(std::make_unique<StreamClient>(
+          stub, std::move(payloads), s.W, expect, &window, &stop, &latch));
     }
   }
 
   const auto t0 = Clock::now();
   window.start = t0 + std::chrono::microseconds(int64_t(o.warmup_s * 1e6));
-  window.stop = window.start + std::chrono::microseconds(int64_t(o.duration_s * 1e6));
+  window.stop =
+      window.start + std::chrono::microseconds(int64_t(o.duration_s * 1e6));
   for (auto& st : streams) st->Go();
   for (auto& c : callers) c->Go();
 
@@ -966,7 +1009,8 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   if (!o.on_window_end.empty()) (void)std::system(o.on_window_end.c_str());
   stop.store(true);
   if (!latch.WaitFor(std::chrono::seconds(30))) {
-    std::fprintf(stderr, "jointlimits-load: streams did not finish; cancelling\n");
+    std::fprintf(stderr,
+                 "jointlimits-load: streams did not finish; cancelling\n");
     for (auto& st : streams) st->Cancel();
     for (auto& c : callers) c->Cancel();
     latch.WaitFor(std::chrono::seconds(10));
@@ -991,7 +1035,8 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   j["C"] = s.C;
   j["clamp"] = s.clamp;
   j["report_excess"] = s.report_excess;
-  j["projection"] = s.projection == v1::PROJECTION_NEAREST ? "nearest" : "radial";
+  j["projection"] =
+      s.projection == v1::PROJECTION_NEAREST ? "nearest" : "radial";
   j["repeat"] = repeat;
   j["duration_s"] = secs;
   j["batches"] = total.completed;
@@ -1014,16 +1059,18 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
     j["server_cpu_s"] = std::round(cpu * 1000) / 1000;
     j["server_cores"] = std::round(cpu / secs * 1000) / 1000;
     j["server_cpu_us_per_batch"] =
-        total.completed ? std::round(cpu * 1e8 / double(total.completed)) / 100 : 0.0;
+        total.completed ? std::round(cpu * 1e8 / double(total.completed)) / 100
+                        : 0.0;
   } else {
     j["server_cpu_s"] = nullptr;
   }
   j["client_cpu_s"] = std::round((client_cpu1 - client_cpu0) * 1000) / 1000;
-  j["client_cores"] = std::round((client_cpu1 - client_cpu0) / secs * 1000) / 1000;
+  j["client_cores"] =
+      std::round((client_cpu1 - client_cpu0) / secs * 1000) / 1000;
   if (!o.tag.empty()) j["tag"] = o.tag;
   Json pct = Json::array();
-  for (double p : {0.0, 10.0, 25.0, 50.0, 75.0, 90.0, 95.0, 99.0, 99.5, 99.9, 99.95,
-                   99.99, 100.0}) {
+  for (double p : {0.0, 10.0, 25.0, 50.0, 75.0, 90.0, 95.0, 99.0, 99.5, 99.9,
+                   99.95, 99.99, 100.0}) {
     pct.push_back({p, us(h.Percentile(p))});
   }
   j["latency_percentiles_us"] = pct;
@@ -1050,49 +1097,68 @@ int Main(int argc, char** argv) {
   absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   Options o;
   CLI::App app{
-      "jointlimits-load: S concurrent Stream calls to jointlimits.v1.Constraints, "
-      "each keeping up to W batches of B frames of J joints in flight, for a fixed "
-      "duration; prints batches/s, frames/s, quaternions/s and round-trip latency "
+      "jointlimits-load: S concurrent Stream calls to "
+      "jointlimits.v1.Constraints, "
+      "each keeping up to W batches of B frames of J joints in flight, for a "
+      "fixed "
+      "duration; prints batches/s, frames/s, quaternions/s and round-trip "
+      "latency "
       "percentiles per scenario and server.",
       "jointlimits-load"};
-  app.add_option("--spawn", o.spawn,
-                 "[LABEL=]PATH of a server binary to start (jointlimits-server or "
-                 "jointlimits-null-server); repeatable, scenarios run on each in turn")
+  app.add_option(
+         "--spawn", o.spawn,
+         "[LABEL=]PATH of a server binary to start (jointlimits-server or "
+         "jointlimits-null-server); repeatable, scenarios run on each in turn")
       ->take_all();
-  app.add_option("--target", o.target, "[LABEL=]HOST:PORT of a running server; repeatable");
-  app.add_option("--target-pid", o.target_pid,
-                 "process ids of the --target servers, in order, for their CPU time");
-  app.add_option("--scenarios", o.scenarios,
-                 "';'-separated scenarios, e.g. \"S=1,W=32,B=1,J=30;S=1,W=8,B=64,J=30\" "
-                 "(keys S W B J C M=stream|unary clamp excess proj); default: one "
-                 "scenario from -S/-W/-B/-J");
-  app.add_option("-S,--streams", o.defaults.S, "concurrent streams")->capture_default_str();
+  app.add_option("--target", o.target,
+                 "[LABEL=]HOST:PORT of a running server; repeatable");
+  app.add_option(
+      "--target-pid", o.target_pid,
+      "process ids of the --target servers, in order, for their CPU time");
+  app.add_option(
+      "--scenarios", o.scenarios,
+      "';'-separated scenarios, e.g. \"S=1,W=32,B=1,J=30;S=1,W=8,B=64,J=30\" "
+      "(keys S W B J C M=stream|unary clamp excess proj); default: one "
+      "scenario from -S/-W/-B/-J");
+  app.add_option("-S,--streams", o.defaults.S, "concurrent streams")
+      ->capture_default_str();
   app.add_option("-W,--window", o.defaults.W, "batches in flight per stream")
       ->capture_default_str();
-  app.add_option("-B,--batch", o.defaults.B, "frames per batch")->capture_default_str();
-  app.add_option("-J,--joints", o.defaults.J, "joints per frame")->capture_default_str();
+  app.add_option("-B,--batch", o.defaults.B, "frames per batch")
+      ->capture_default_str();
+  app.add_option("-J,--joints", o.defaults.J, "joints per frame")
+      ->capture_default_str();
   app.add_option("-C,--channels", o.defaults.C, "channels (connections)")
       ->capture_default_str();
   app.add_flag("--unary", o.defaults.unary, "Evaluate calls instead of Stream");
   app.add_flag("--clamp", o.defaults.clamp, "ask for the clamped rotations");
-  app.add_flag("--report-excess", o.defaults.report_excess, "ask for the excess angles");
-  app.add_option("--projection", o.projection, "radial or nearest")->capture_default_str();
-  app.add_option("--limit-set", o.limit_set,
-                 "an existing limit set to use (default: Put a generated set of J "
-                 "joints named load-j<J>)");
+  app.add_flag("--report-excess", o.defaults.report_excess,
+               "ask for the excess angles");
+  app.add_option("--projection", o.projection, "radial or nearest")
+      ->capture_default_str();
+  app.add_option(
+      "--limit-set", o.limit_set,
+      "an existing limit set to use (default: Put a generated set of J "
+      "joints named load-j<J>)");
   app.add_option("-d,--duration", o.duration_s, "measured seconds per run")
       ->capture_default_str();
-  app.add_option("--warmup", o.warmup_s, "seconds before measuring")->capture_default_str();
-  app.add_option("--repeat", o.repeat, "runs of each scenario on each server, interleaved")
+  app.add_option("--warmup", o.warmup_s, "seconds before measuring")
       ->capture_default_str();
-  app.add_option("--server-cpu", o.server_cpu, "core for spawned servers (-1: no pinning)")
+  app.add_option("--repeat", o.repeat,
+                 "runs of each scenario on each server, interleaved")
       ->capture_default_str();
-  app.add_option("--client-cpu", o.client_cpu, "core for the generator (-1: no pinning)")
+  app.add_option("--server-cpu", o.server_cpu,
+                 "core for spawned servers (-1: no pinning)")
+      ->capture_default_str();
+  app.add_option("--client-cpu", o.client_cpu,
+                 "core for the generator (-1: no pinning)")
       ->capture_default_str();
   app.add_flag("--no-pin", o.no_pin, "pin nothing");
-  app.add_option("--server-log-level", o.server_log_level, "--log-level of spawned servers")
+  app.add_option("--server-log-level", o.server_log_level,
+                 "--log-level of spawned servers")
       ->capture_default_str();
-  app.add_option("--variants", o.variants, "distinct random payloads per stream")
+  app.add_option("--variants", o.variants,
+                 "distinct random payloads per stream")
       ->capture_default_str();
   app.add_option("--seed", o.seed, "random seed")->capture_default_str();
   app.add_flag("--json", o.json, "one JSON object per run on stdout");
@@ -1101,13 +1167,15 @@ int Main(int argc, char** argv) {
                  "callgrind_control --zero PID)");
   app.add_option("--on-window-end", o.on_window_end,
                  "a shell command run when each measured window ends");
-  app.add_option("--tag", o.tag, "a label copied into every JSON object (\"tag\")");
+  app.add_option("--tag", o.tag,
+                 "a label copied into every JSON object (\"tag\")");
   app.add_flag("--histograms", o.histograms,
                "add the latency histogram's non-empty buckets to the JSON");
   CLI11_PARSE(app, argc, argv);
 
   if (!ParseProjection(o.projection, &o.defaults.projection)) {
-    std::fprintf(stderr, "jointlimits-load: --projection must be radial or nearest\n");
+    std::fprintf(stderr,
+                 "jointlimits-load: --projection must be radial or nearest\n");
     return 2;
   }
   std::vector<Scenario> scenarios;
@@ -1119,7 +1187,8 @@ int Main(int argc, char** argv) {
     return 2;
   }
   if (o.spawn.empty() && o.target.empty()) {
-    std::fprintf(stderr, "jointlimits-load: give --spawn PATH or --target HOST:PORT\n");
+    std::fprintf(stderr,
+                 "jointlimits-load: give --spawn PATH or --target HOST:PORT\n");
     return 2;
   }
   if (o.no_pin) o.server_cpu = o.client_cpu = -1;
@@ -1149,8 +1218,11 @@ int Main(int argc, char** argv) {
       if (!spawned.back()->Start(o.server_cpu, o.server_log_level)) {
         throw std::runtime_error("cannot start " + path);
       }
-      servers.push_back({label, spawned.back()->address(), spawned.back().get(),
-                         spawned.back()->pid(), {}});
+      servers.push_back({label,
+                         spawned.back()->address(),
+                         spawned.back().get(),
+                         spawned.back()->pid(),
+                         {}});
     }
     for (size_t i = 0; i < o.target.size(); ++i) {
       auto [label, address] = SplitLabel(o.target[i], "target");
@@ -1162,26 +1234,31 @@ int Main(int argc, char** argv) {
       for (int r = 0; r < o.repeat; ++r) {
         for (Server& server : servers) {
           if (server.spawned && !server.spawned->Alive()) {
-            throw std::runtime_error(server.label + " server exited: " +
-                                     server.spawned->LogTail());
+            throw std::runtime_error(
+                server.label + " server exited: " + server.spawned->LogTail());
           }
           Json j = RunOne(o, s, server, r);
-          if (j["errors"].get<uint64_t>() > 0 || j["batches"].get<uint64_t>() == 0) rc = 1;
+          if (j["errors"].get<uint64_t>() > 0 ||
+              j["batches"].get<uint64_t>() == 0)
+            rc = 1;
           if (o.json) {
             std::printf("%s\n", j.dump().c_str());
             std::fflush(stdout);
           }
           std::fprintf(
               stderr,
-              "%-6s %-6s S=%-3d W=%-4d B=%-5d J=%-3d C=%d%s%s  %10.0f batches/s %11.0f "
+              "%-6s %-6s S=%-3d W=%-4d B=%-5d J=%-3d C=%d%s%s  %10.0f "
+              "batches/s %11.0f "
               "frames/s  p50 %8.1f us  p99 %8.1f us  p99.9 %8.1f us%s%s\n",
-              server.label.c_str(), s.unary ? "unary" : "stream", s.S, s.W, s.B, s.J, s.C,
-              s.clamp ? " clamp" : "", s.report_excess ? " excess" : "",
+              server.label.c_str(), s.unary ? "unary" : "stream", s.S, s.W, s.B,
+              s.J, s.C, s.clamp ? " clamp" : "",
+              s.report_excess ? " excess" : "",
               j["batches_per_s"].get<double>(), j["frames_per_s"].get<double>(),
               j["p50_us"].get<double>(), j["p99_us"].get<double>(),
               j["p999_us"].get<double>(),
-              server.pid > 0 ? (" server " + j["server_cores"].dump() + " cores").c_str()
-                             : "",
+              server.pid > 0
+                  ? (" server " + j["server_cores"].dump() + " cores").c_str()
+                  : "",
               j["errors"].get<uint64_t>()
                   ? ("  ERRORS " + j["errors"].dump() + ": " +
                      j["first_error"].get<std::string>())
@@ -1193,13 +1270,16 @@ int Main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "jointlimits-load: %s\n", e.what());
     for (auto& s : spawned) {
-      if (s->pid() > 0) std::fprintf(stderr, "%s log:\n%s\n", s->label().c_str(), s->LogTail().c_str());
+      if (s->pid() > 0)
+        std::fprintf(stderr, "%s log:\n%s\n", s->label().c_str(),
+                     s->LogTail().c_str());
     }
     rc = 1;
   }
   for (auto& s : spawned) {
     const double cpu = s->Stop();
-    std::fprintf(stderr, "%s server: %.2f CPU seconds in total\n", s->label().c_str(), cpu);
+    std::fprintf(stderr, "%s server: %.2f CPU seconds in total\n",
+                 s->label().c_str(), cpu);
   }
   return rc;
 }

@@ -188,7 +188,8 @@ class NullLimitSets final : public v1::LimitSets::CallbackService {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sets_.find(request->name());
     if (it == sets_.end()) {
-      return Done(context, grpc::Status(grpc::StatusCode::NOT_FOUND, "not found"));
+      return Done(context,
+                  grpc::Status(grpc::StatusCode::NOT_FOUND, "not found"));
     }
     *response = it->second;
     return Done(context, grpc::Status::OK);
@@ -206,7 +207,8 @@ class NullLimitSets final : public v1::LimitSets::CallbackService {
       v1::DeleteLimitSetResponse* response) override {
     std::lock_guard<std::mutex> lock(mu_);
     if (sets_.erase(request->name()) == 0) {
-      return Done(context, grpc::Status(grpc::StatusCode::NOT_FOUND, "not found"));
+      return Done(context,
+                  grpc::Status(grpc::StatusCode::NOT_FOUND, "not found"));
     }
     response->set_deleted_version(1);
     return Done(context, grpc::Status::OK);
@@ -239,10 +241,12 @@ int main(int argc, char** argv) {
 
   std::string listen = "127.0.0.1:50052", ignored;
   int max_message_mb = 64;
-  CLI::App app{"jointlimits-null-server: a bench-only echo of the jointlimits "
-               "services that evaluates nothing.",
-               "jointlimits-null-server"};
-  app.add_option("--listen", listen, "host:port to serve on")->capture_default_str();
+  CLI::App app{
+      "jointlimits-null-server: a bench-only echo of the jointlimits "
+      "services that evaluates nothing.",
+      "jointlimits-null-server"};
+  app.add_option("--listen", listen, "host:port to serve on")
+      ->capture_default_str();
   app.add_option("--max-message-mb", max_message_mb, "largest request, in MiB")
       ->check(CLI::Range(1, 1024));
   app.add_option("--data-dir", ignored, "ignored");

@@ -14,12 +14,13 @@ namespace jointlimits {
 CompiledLimitSet::CompiledLimitSet() = default;
 CompiledLimitSet::~CompiledLimitSet() = default;
 
-absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> CompiledLimitSet::Compile(
-    const LimitSetSpec& spec) {
+absl::StatusOr<std::shared_ptr<const CompiledLimitSet>>
+CompiledLimitSet::Compile(const LimitSetSpec& spec) {
   if (absl::Status s = internal::ValidateSet(spec); !s.ok()) return s;
   std::shared_ptr<CompiledLimitSet> set(new CompiledLimitSet());
   set->name_ = spec.name;
-  for (const JointLimitSpec& j : spec.joints) set->joint_names_.push_back(j.joint);
+  for (const JointLimitSpec& j : spec.joints)
+    set->joint_names_.push_back(j.joint);
   set->spec_ = spec;
   set->data_ = internal::BuildTables(spec);
   return std::shared_ptr<const CompiledLimitSet>(std::move(set));
@@ -35,7 +36,8 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
                              out.twist_excess_deg, out.clamped);
   uint32_t violating = 0;
   if (J == 1) {
-    for (size_t f = 0; f < count; ++f) violating += (out.status[f] & kStatusOutside) != 0;
+    for (size_t f = 0; f < count; ++f)
+      violating += (out.status[f] & kStatusOutside) != 0;
     return violating;
   }
   // A frame violates when any of its J status bytes has an outside bit: with

@@ -9,7 +9,9 @@ namespace {
 struct V3 {
   double x, y, z;
 };
-double Dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+double Dot(const V3& a, const V3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 V3 Cross(const V3& a, const V3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
@@ -62,7 +64,8 @@ V3 NearestOnEllipse(double a, double b, const V3& p) {
   const double g = (std::sqrt(5.0) - 1.0) / 2.0;
   double lo = best_beta - kTau / kSamples, hi = best_beta + kTau / kSamples;
   double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-  double f1 = Dot(p, EllipsePoint(a, b, x1)), f2 = Dot(p, EllipsePoint(a, b, x2));
+  double f1 = Dot(p, EllipsePoint(a, b, x1)),
+         f2 = Dot(p, EllipsePoint(a, b, x2));
   for (int it = 0; it < 60; ++it) {
     if (f1 < f2) {
       lo = x1, x1 = x2, f1 = f2, x2 = lo + g * (hi - lo);
@@ -77,8 +80,8 @@ V3 NearestOnEllipse(double a, double b, const V3& p) {
 
 }  // namespace
 
-void NearestAllowedDirection(const CompiledData& cd, int32_t j, const float a[3],
-                             float c[3]) {
+void NearestAllowedDirection(const CompiledData& cd, int32_t j,
+                             const float a[3], float c[3]) {
   const V3 av{a[0], a[1], a[2]};
   if (Dot(av, av) < 1e-30) return;
   const V3 au = Unit(av);

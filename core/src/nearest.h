@@ -17,8 +17,8 @@ namespace jointlimits::internal {
 ///    and every vertex (exact, O(vertices));
 ///  - ellipse: the boundary point B(beta) = exp-map of (a cos beta, b sin beta)
 ///    maximizing a . B, by 256 samples and a golden-section refinement.
-void NearestAllowedDirection(const CompiledData& cd, int32_t j, const float a[3],
-                             float c[3]);
+void NearestAllowedDirection(const CompiledData& cd, int32_t j,
+                             const float a[3], float c[3]);
 
 }  // namespace jointlimits::internal
 

@@ -61,7 +61,8 @@ absl::StatusOr<PaperTable> PaperTable::Build(const JointLimitSpec& joint,
   t.g_.resize(bins + 1);
   for (int i = 0; i <= bins; ++i) {
     const double phi = 360.0 * i / bins;
-    t.g_[i] = float(std::cos(ExactBoundaryPolarDeg(joint.swing, phi - 90.0) * kDeg));
+    t.g_[i] =
+        float(std::cos(ExactBoundaryPolarDeg(joint.swing, phi - 90.0) * kDeg));
   }
   t.g_[bins] = t.g_[0];
   if (joint.twist.has_value()) {
@@ -98,7 +99,8 @@ void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
   const int n = bins();
   const float to_bin = float(n / (2.0 * kPi));
   for (size_t i = 0; i < count; ++i) {
-    float x = in[4 * i], y = in[4 * i + 1], z = in[4 * i + 2], w = in[4 * i + 3];
+    float x = in[4 * i], y = in[4 * i + 1], z = in[4 * i + 2],
+          w = in[4 * i + 3];
     const float inv = 1.0f / std::sqrt(x * x + y * y + z * z + w * w);
     x *= inv, y *= inv, z *= inv, w *= inv;
     if (w < 0) x = -x, y = -y, z = -z, w = -w;
@@ -125,7 +127,7 @@ void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
         return std::min(d, float(2.0 * kPi) - d);
       };
       t2 = circ(t, twist_min_rad_) < circ(t, twist_max_rad_) ? twist_min_rad_
-                                                              : twist_max_rad_;
+                                                             : twist_max_rad_;
     }
     status[i] = (swing_out ? 1 : 0) | (twist_out ? 2 : 0);
     if (clamped == nullptr) continue;

@@ -32,7 +32,8 @@ absl::Status CheckFrame(const std::string& joint, const char* field,
   const double c[4] = {q.x, q.y, q.z, q.w};
   for (double v : c) {
     if (!std::isfinite(v)) {
-      return JointError(joint, absl::StrCat(field, ": component is not finite"));
+      return JointError(joint,
+                        absl::StrCat(field, ": component is not finite"));
     }
   }
   const double n =
@@ -55,28 +56,28 @@ double CcwGap(double a, double b) {
 absl::Status CheckPolygon(const std::string& joint, const SwingPolygon& p) {
   const size_t n = p.vertices.size();
   if (n < 3) {
-    return JointError(joint, absl::StrCat("polygon: has ", n,
-                                          " vertices, needs at least 3"));
+    return JointError(
+        joint, absl::StrCat("polygon: has ", n, " vertices, needs at least 3"));
   }
   if (n > kMaxPolygonVertices) {
-    return JointError(joint, absl::StrCat("polygon: has ", n,
-                                          " vertices, at most ",
-                                          kMaxPolygonVertices, " allowed"));
+    return JointError(joint,
+                      absl::StrCat("polygon: has ", n, " vertices, at most ",
+                                   kMaxPolygonVertices, " allowed"));
   }
   for (size_t i = 0; i < n; ++i) {
     const KeyOrientation& v = p.vertices[i];
     if (!std::isfinite(v.polar_deg)) {
-      return JointError(joint,
-                        absl::StrCat("vertex ", i, ": polar_deg is not finite"));
+      return JointError(
+          joint, absl::StrCat("vertex ", i, ": polar_deg is not finite"));
     }
     if (!std::isfinite(v.azimuth_deg)) {
       return JointError(
           joint, absl::StrCat("vertex ", i, ": azimuth_deg is not finite"));
     }
     if (!(v.polar_deg >= kMinAngleDeg && v.polar_deg < 180.0)) {
-      return JointError(joint, absl::StrCat("vertex ", i, ": polar_deg is ",
-                                            Deg(v.polar_deg), ", must be in [",
-                                            Deg(kMinAngleDeg), ", 180)"));
+      return JointError(
+          joint, absl::StrCat("vertex ", i, ": polar_deg is ", Deg(v.polar_deg),
+                              ", must be in [", Deg(kMinAngleDeg), ", 180)"));
     }
   }
   double total = 0.0;
@@ -87,16 +88,17 @@ absl::Status CheckPolygon(const std::string& joint, const SwingPolygon& p) {
     if (!(gap > 0.0 && gap < 180.0)) {
       return JointError(
           joint, absl::StrCat("vertex ", i, ": azimuth gap to vertex ", j,
-                              " is ", Deg(gap), " deg, must be in (0, 180) "
+                              " is ", Deg(gap),
+                              " deg, must be in (0, 180) "
                               "(vertices go counter-clockwise seen from +z)"));
     }
     total += gap;
   }
   const long turns = std::lround(total / 360.0);
   if (turns != 1) {
-    return JointError(
-        joint, absl::StrCat("polygon: vertices wind ", turns,
-                            " times around +z, must wind exactly once"));
+    return JointError(joint,
+                      absl::StrCat("polygon: vertices wind ", turns,
+                                   " times around +z, must wind exactly once"));
   }
   return absl::OkStatus();
 }
@@ -107,12 +109,13 @@ absl::Status CheckEllipse(const std::string& joint, const SwingEllipse& e) {
       {"half_angle_y_deg", e.half_angle_y_deg}};
   for (const auto& [name, v] : fields) {
     if (!std::isfinite(v)) {
-      return JointError(joint, absl::StrCat("ellipse: ", name, " is not finite"));
+      return JointError(joint,
+                        absl::StrCat("ellipse: ", name, " is not finite"));
     }
     if (!(v >= kMinAngleDeg && v < 180.0)) {
-      return JointError(joint, absl::StrCat("ellipse: ", name, " is ", Deg(v),
-                                            ", must be in [",
-                                            Deg(kMinAngleDeg), ", 180)"));
+      return JointError(
+          joint, absl::StrCat("ellipse: ", name, " is ", Deg(v),
+                              ", must be in [", Deg(kMinAngleDeg), ", 180)"));
     }
   }
   return absl::OkStatus();
@@ -131,9 +134,9 @@ absl::Status CheckTwist(const std::string& joint, const TwistRange& t) {
     }
   }
   if (t.min_deg > t.max_deg) {
-    return JointError(joint, absl::StrCat("twist: min_deg ", Deg(t.min_deg),
-                                          " is greater than max_deg ",
-                                          Deg(t.max_deg)));
+    return JointError(
+        joint, absl::StrCat("twist: min_deg ", Deg(t.min_deg),
+                            " is greater than max_deg ", Deg(t.max_deg)));
   }
   return absl::OkStatus();
 }
@@ -161,7 +164,8 @@ absl::Status ValidateJoint(const JointLimitSpec& j) {
 absl::Status ValidateSet(const LimitSetSpec& spec) {
   if (spec.joints.empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("limit set \"", spec.name, "\": joints: is empty, needs at "
+        absl::StrCat("limit set \"", spec.name,
+                     "\": joints: is empty, needs at "
                      "least one joint"));
   }
   if (spec.joints.size() > kMaxJointsPerSet) {
@@ -173,8 +177,9 @@ absl::Status ValidateSet(const LimitSetSpec& spec) {
   for (size_t i = 0; i < spec.joints.size(); ++i) {
     const std::string& name = spec.joints[i].joint;
     if (name.empty()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "limit set \"", spec.name, "\": joints[", i, "]: joint name is empty"));
+      return absl::InvalidArgumentError(absl::StrCat("limit set \"", spec.name,
+                                                     "\": joints[", i,
+                                                     "]: joint name is empty"));
     }
     if (name.size() > 128) {
       return absl::InvalidArgumentError(
@@ -182,8 +187,8 @@ absl::Status ValidateSet(const LimitSetSpec& spec) {
                        "]: joint name is longer than 128 bytes"));
     }
     if (!seen.insert(name).second) {
-      return JointError(name, absl::StrCat("joint: name is used twice (joints[",
-                                           i, "])"));
+      return JointError(
+          name, absl::StrCat("joint: name is used twice (joints[", i, "])"));
     }
     if (auto s = ValidateJoint(spec.joints[i]); !s.ok()) return s;
   }

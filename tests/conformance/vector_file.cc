@@ -41,7 +41,8 @@ WireQuat QuatOr(const json& obj, const char* camel, const char* snake) {
 
 JointLimitSpec JointFromJson(const json& j) {
   JointLimitSpec out;
-  if (const json* name = Field(j, "joint", "joint")) out.joint = name->get<std::string>();
+  if (const json* name = Field(j, "joint", "joint"))
+    out.joint = name->get<std::string>();
   out.parent_frame = QuatOr(j, "parentFrame", "parent_frame");
   out.child_frame = QuatOr(j, "childFrame", "child_frame");
   const json* polygon = Field(j, "polygon", "polygon");
@@ -63,7 +64,8 @@ JointLimitSpec JointFromJson(const json& j) {
         NumberOr(*ellipse, "halfAngleXDeg", "half_angle_x_deg", 0.0),
         NumberOr(*ellipse, "halfAngleYDeg", "half_angle_y_deg", 0.0)};
   }
-  if (const json* t = Field(j, "twist", "twist"); t != nullptr && !t->is_null()) {
+  if (const json* t = Field(j, "twist", "twist");
+      t != nullptr && !t->is_null()) {
     out.twist = TwistRange{NumberOr(*t, "minDeg", "min_deg", 0.0),
                            NumberOr(*t, "maxDeg", "max_deg", 0.0)};
   }
@@ -73,7 +75,8 @@ JointLimitSpec JointFromJson(const json& j) {
 std::vector<bool> Flags(const json& v, size_t n, const char* what) {
   std::vector<bool> out;
   for (const json& f : v) out.push_back(f.get<int>() != 0);
-  if (out.size() != n) throw std::runtime_error(std::string(what) + ": wrong length");
+  if (out.size() != n)
+    throw std::runtime_error(std::string(what) + ": wrong length");
   return out;
 }
 
@@ -103,7 +106,8 @@ double JsonNumber(const json& v) {
 
 LimitSetSpec LimitSetFromJson(const json& j) {
   LimitSetSpec spec;
-  if (const json* name = Field(j, "name", "name")) spec.name = name->get<std::string>();
+  if (const json* name = Field(j, "name", "name"))
+    spec.name = name->get<std::string>();
   if (const json* joints = Field(j, "joints", "joints")) {
     for (const json& jl : *joints) spec.joints.push_back(JointFromJson(jl));
   }
@@ -132,7 +136,8 @@ Vector LoadVector(const std::string& path) {
   for (const json& x : doc.at("rotations")) {
     v.rotations.push_back(static_cast<float>(JsonNumber(x)));
   }
-  if (v.rotations.size() != 4 * n) throw std::runtime_error(path + ": rotations length");
+  if (v.rotations.size() != 4 * n)
+    throw std::runtime_error(path + ": rotations length");
 
   const json& opt = doc.at("options");
   v.clamp = opt.at("clamp").get<bool>();
@@ -162,7 +167,8 @@ Vector LoadVector(const std::string& path) {
   }
   if (v.clamp) {
     v.clamped = Numbers(exp.at("rotations"));
-    if (v.clamped.size() != 4 * n) throw std::runtime_error(path + ": clamped length");
+    if (v.clamped.size() != 4 * n)
+      throw std::runtime_error(path + ": clamped length");
   }
   v.near_boundary = Flags(doc.at("near_boundary"), n, "near_boundary");
   v.near_180 = Flags(doc.at("near_180"), n, "near_180");

@@ -81,7 +81,8 @@ class Failures {
   explicit Failures(std::string where) : where_(std::move(where)) {}
   ~Failures() {
     if (count_ > 0) {
-      ADD_FAILURE() << where_ << ": " << count_ << " mismatches\n" << text_.str();
+      ADD_FAILURE() << where_ << ": " << count_ << " mismatches\n"
+                    << text_.str();
     }
   }
   std::ostream& Add(size_t i) {
@@ -131,9 +132,11 @@ void CheckVector(const Vector& v, const std::string& where) {
     const double tol = v.ToleranceDeg(i);
     any_near_boundary = any_near_boundary || v.near_boundary[i];
 
-    if ((have & ~uint8_t{15}) != 0) JL_FAIL(i, "status " << int(have) << " has unknown bits");
+    if ((have & ~uint8_t{15}) != 0)
+      JL_FAIL(i, "status " << int(have) << " has unknown bits");
     if ((have & 12) != (want & 12)) {
-      JL_FAIL(i, "hygiene bits: status " << int(have) << ", expected " << int(want));
+      JL_FAIL(i, "hygiene bits: status " << int(have) << ", expected "
+                                         << int(want));
     }
     if (!v.near_boundary[i] && (have & 3) != (want & 3)) {
       JL_FAIL(i, "verdict: status " << int(have) << ", expected " << int(want));
@@ -155,12 +158,14 @@ void CheckVector(const Vector& v, const std::string& where) {
         }
         if (same && !v.near_180[i]) {
           if (std::abs(gs - v.swing_excess_deg[i]) > tol) {
-            JL_FAIL(i, "swing excess " << gs << ", expected " << v.swing_excess_deg[i]
-                                       << " (tol " << tol << ")");
+            JL_FAIL(i, "swing excess " << gs << ", expected "
+                                       << v.swing_excess_deg[i] << " (tol "
+                                       << tol << ")");
           }
           if (std::abs(gt - v.twist_excess_deg[i]) > tol) {
-            JL_FAIL(i, "twist excess " << gt << ", expected " << v.twist_excess_deg[i]
-                                       << " (tol " << tol << ")");
+            JL_FAIL(i, "twist excess " << gt << ", expected "
+                                       << v.twist_excess_deg[i] << " (tol "
+                                       << tol << ")");
           }
         }
       }
@@ -189,22 +194,29 @@ void CheckVector(const Vector& v, const std::string& where) {
         }
         continue;
       }
-      const double dot = (q[0] * in[0] + q[1] * in[1] + q[2] * in[2] + q[3] * in[3]) /
-                         (Norm4(q) * Norm4(in));
-      if (dot < -kHemisphereSlack) JL_FAIL(i, "output not in the input's hemisphere");
-      if (same && !v.near_180[i] && !v.near_tie[i] && RotationAngleDeg(q, e) > tol) {
+      const double dot =
+          (q[0] * in[0] + q[1] * in[1] + q[2] * in[2] + q[3] * in[3]) /
+          (Norm4(q) * Norm4(in));
+      if (dot < -kHemisphereSlack)
+        JL_FAIL(i, "output not in the input's hemisphere");
+      if (same && !v.near_180[i] && !v.near_tie[i] &&
+          RotationAngleDeg(q, e) > tol) {
         JL_FAIL(i, "clamped rotation is " << RotationAngleDeg(q, e)
-                                          << " deg from the expected (tol " << tol << ")");
+                                          << " deg from the expected (tol "
+                                          << tol << ")");
       }
       // Validity of the output. Twist is ill-conditioned at a half-turn
       // swing, which an unlimited swing may keep.
-      const bool free_swing = std::holds_alternative<SwingNone>(v.spec.joints[joint].swing);
+      const bool free_swing =
+          std::holds_alternative<SwingNone>(v.spec.joints[joint].swing);
       const double slack = tol + kNearBoundaryDeg;
       if (again.swing[i] > slack) {
-        JL_FAIL(i, "clamped output is still " << again.swing[i] << " deg outside (swing)");
+        JL_FAIL(i, "clamped output is still " << again.swing[i]
+                                              << " deg outside (swing)");
       }
       if (again.twist[i] > slack && !(v.near_180[i] && free_swing)) {
-        JL_FAIL(i, "clamped output is still " << again.twist[i] << " deg outside (twist)");
+        JL_FAIL(i, "clamped output is still " << again.twist[i]
+                                              << " deg outside (twist)");
       }
     }
   }
@@ -220,7 +232,8 @@ void CheckVector(const Vector& v, const std::string& where) {
     from_status += g;
     expected += e;
   }
-  EXPECT_EQ(got.violating, from_status) << where << ": violating frames vs status bytes";
+  EXPECT_EQ(got.violating, from_status)
+      << where << ": violating frames vs status bytes";
   if (!any_near_boundary) {
     EXPECT_EQ(got.violating, expected) << where;
   }

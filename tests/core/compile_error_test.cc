@@ -145,8 +145,8 @@ TEST(CompileErrors, NonFinitePolygonValues) {
 TEST(CompileErrors, EllipseHalfAnglesOutsideOpenInterval) {
   // Below 0.001 deg 1/a^2 overflows float32 (fuzz finding 2026-12-12: half
   // angles near 1e-193 gave non-finite clamps).
-  for (double bad : {0.0, 180.0, -10.0, 200.0, kNaN, kInf, 1e-193, 1e-30,
-                     0.000999}) {
+  for (double bad :
+       {0.0, 180.0, -10.0, 200.0, kNaN, kInf, 1e-193, 1e-30, 0.000999}) {
     ExpectError(SetWith(Joint("l_hip", SwingEllipse{bad, 30})), "l_hip",
                 {Field("half_angle_x")});
     ExpectError(SetWith(Joint("l_hip", SwingEllipse{30, bad})), "l_hip",

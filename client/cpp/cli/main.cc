@@ -68,8 +68,8 @@ int Fail(const Failure& f) {
 }
 
 Failure RpcFailure(const absl::Status& status, const GlobalFlags& g) {
-  std::string message = absl::StrCat(
-      absl::StatusCodeToString(status.code()), ": ", status.message());
+  std::string message = absl::StrCat(absl::StatusCodeToString(status.code()),
+                                     ": ", status.message());
   if (status.code() == absl::StatusCode::kUnavailable) {
     absl::StrAppend(&message, " (is jointlimits-server running at ", g.addr,
                     "? see --addr)");
@@ -87,8 +87,8 @@ Failure InputFailure(const absl::Status& status) {
 absl::StatusOr<std::unique_ptr<Client>> Connect(const GlobalFlags& g) {
   client::ClientOptions options;
   options.address = g.addr;
-  options.timeout = g.timeout_s > 0 ? absl::Seconds(g.timeout_s)
-                                    : absl::InfiniteDuration();
+  options.timeout =
+      g.timeout_s > 0 ? absl::Seconds(g.timeout_s) : absl::InfiniteDuration();
   return Client::Connect(options);
 }
 
@@ -188,9 +188,8 @@ struct Evaluation {
 
 bool CheckSize(size_t got, size_t want, const char* field, Failure* f) {
   if (got == want) return true;
-  *f = Failure{kExitBadReply,
-               absl::StrCat("the server returned ", got, " ", field,
-                            " values, expected ", want)};
+  *f = Failure{kExitBadReply, absl::StrCat("the server returned ", got, " ",
+                                           field, " values, expected ", want)};
   return false;
 }
 
@@ -272,32 +271,38 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
     if (r.limit_set_version() != set->version()) {
       failure = Failure{
           kExitBadReply,
-          absl::StrCat("limit set \"", e.set, "\" was replaced while it ran (version ",
-                       set->version(), " -> ", r.limit_set_version(),
-                       "); run again")};
+          absl::StrCat("limit set \"", e.set,
+                       "\" was replaced while it ran (version ", set->version(),
+                       " -> ", r.limit_set_version(), "); run again")};
       return false;
     }
     auto it = batch_frames.find(r.seq());
     if (it == batch_frames.end()) {
-      failure = Failure{kExitBadReply,
-                        absl::StrCat("the server answered unknown seq ", r.seq())};
+      failure =
+          Failure{kExitBadReply,
+                  absl::StrCat("the server answered unknown seq ", r.seq())};
       return false;
     }
     const auto [first, count] = it->second;
     batch_frames.erase(it);
     Failure f;
     if (!CheckSize(r.status().size(), count * jc, "status", &f) ||
-        !CheckSize(r.swing_excess_deg_size(), count * jc, "swing_excess_deg", &f) ||
-        !CheckSize(r.twist_excess_deg_size(), count * jc, "twist_excess_deg", &f) ||
-        (clamp && !CheckSize(r.rotations_size(), count * jc * 4, "rotation", &f))) {
+        !CheckSize(r.swing_excess_deg_size(), count * jc, "swing_excess_deg",
+                   &f) ||
+        !CheckSize(r.twist_excess_deg_size(), count * jc, "twist_excess_deg",
+                   &f) ||
+        (clamp &&
+         !CheckSize(r.rotations_size(), count * jc * 4, "rotation", &f))) {
       failure = f;
       return false;
     }
     const size_t base = first * jc;
     for (size_t i = 0; i < count * jc; ++i) {
       ev->results.status[base + i] = static_cast<uint8_t>(r.status()[i]);
-      ev->results.swing_excess_deg[base + i] = r.swing_excess_deg(static_cast<int>(i));
-      ev->results.twist_excess_deg[base + i] = r.twist_excess_deg(static_cast<int>(i));
+      ev->results.swing_excess_deg[base + i] =
+          r.swing_excess_deg(static_cast<int>(i));
+      ev->results.twist_excess_deg[base + i] =
+          r.twist_excess_deg(static_cast<int>(i));
     }
     if (clamp) {
       for (size_t i = 0; i < count * jc * 4; ++i) {
@@ -339,17 +344,19 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
 
 int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
   if (e.set.empty() == e.limits.empty()) {
-    return Fail({kExitUsage, "give exactly one of --set NAME (on the server) "
-                             "or --limits FILE.json (local)"});
+    return Fail({kExitUsage,
+                 "give exactly one of --set NAME (on the server) "
+                 "or --limits FILE.json (local)"});
   }
   const bool nearest = e.projection == "nearest";
   PoseTable table;
   Evaluation ev;
   std::optional<Failure> failure =
       e.limits.empty()
-          ? EvaluateRemote(g, e, clamp,
-                           nearest ? v1::PROJECTION_NEAREST : v1::PROJECTION_RADIAL,
-                           &table, &ev)
+          ? EvaluateRemote(
+                g, e, clamp,
+                nearest ? v1::PROJECTION_NEAREST : v1::PROJECTION_RADIAL,
+                &table, &ev)
           : EvaluateLocal(e, clamp,
                           nearest ? Projection::kNearest : Projection::kRadial,
                           &table, &ev);
@@ -357,13 +364,15 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
 
   size_t outside = 0, invalid = 0, renormalized = 0;
   for (const PoseRow& row : table.rows) {
-    const uint8_t s = ev.results.status[row.frame_index * table.joint_count +
-                                        row.joint_index];
+    const uint8_t s =
+        ev.results
+            .status[row.frame_index * table.joint_count + row.joint_index];
     if (s & kStatusOutside) ++outside;
     if (s & kStatusInvalidInput) ++invalid;
     if (s & kStatusRenormalized) ++renormalized;
   }
-  absl::Status written = WriteTextFile(e.out, FormatResultCsv(table, ev.results));
+  absl::Status written =
+      WriteTextFile(e.out, FormatResultCsv(table, ev.results));
   if (!written.ok()) return Fail({kExitOutput, std::string(written.message())});
 
   std::ostream& summary = e.out == "-" ? std::cerr : std::cout;
@@ -378,10 +387,11 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
 }
 
 void AddEvalFlags(CLI::App* cmd, EvalFlags* e, bool clamp) {
-  auto* set = cmd->add_option("--set", e->set, "Name of a limit set on the server");
-  auto* limits = cmd->add_option(
-      "--limits", e->limits,
-      "A limit-set file (protobuf JSON of LimitSet) evaluated locally, no server");
+  auto* set =
+      cmd->add_option("--set", e->set, "Name of a limit set on the server");
+  auto* limits = cmd->add_option("--limits", e->limits,
+                                 "A limit-set file (protobuf JSON of LimitSet) "
+                                 "evaluated locally, no server");
   set->excludes(limits);
   limits->excludes(set);
   cmd->add_option("--in", e->in, "Poses CSV: frame,joint,x,y,z,w ('-': stdin)")
@@ -429,8 +439,10 @@ int Main(int argc, char** argv) {
 
   std::string put_file;
   uint64_t expected_version = 0;
-  auto* put = app.add_subcommand("put", "Create or replace a limit set from a JSON file");
-  put->add_option("FILE", put_file, "Limit-set file (protobuf JSON of LimitSet)")
+  auto* put = app.add_subcommand(
+      "put", "Create or replace a limit set from a JSON file");
+  put->add_option("FILE", put_file,
+                  "Limit-set file (protobuf JSON of LimitSet)")
       ->required();
   put->add_option("--expected-version", expected_version,
                   "Only if the stored set has this version (0: unconditional)");
@@ -438,7 +450,8 @@ int Main(int argc, char** argv) {
   std::string name, get_out;
   auto* get = app.add_subcommand("get", "Print a limit set as JSON");
   get->add_option("NAME", name, "The set's name")->required();
-  get->add_option("--out", get_out, "Write the JSON to this file instead of stdout");
+  get->add_option("--out", get_out,
+                  "Write the JSON to this file instead of stdout");
 
   bool list_json = false;
   auto* list = app.add_subcommand("list", "List the stored limit sets");
@@ -457,8 +470,10 @@ int Main(int argc, char** argv) {
   AddEvalFlags(clamp, &clamp_flags, true);
 
   std::string service;
-  auto* health = app.add_subcommand("health", "grpc.health.v1 check of the server");
-  health->add_option("--service", service, "Service name ('' = the whole server)");
+  auto* health =
+      app.add_subcommand("health", "grpc.health.v1 check of the server");
+  health->add_option("--service", service,
+                     "Service name ('' = the whole server)");
 
   try {
     app.parse(argc, argv);

@@ -21,8 +21,8 @@
 namespace jointlimits::cli {
 namespace {
 
-constexpr std::array<absl::string_view, 6> kInputColumns = {"frame", "joint", "x",
-                                                           "y",     "z",     "w"};
+constexpr std::array<absl::string_view, 6> kInputColumns = {
+    "frame", "joint", "x", "y", "z", "w"};
 
 // Splits one CSV line; fields may be double-quoted ("" inside is a quote).
 absl::StatusOr<std::vector<std::string>> SplitCsvLine(absl::string_view line) {
@@ -66,7 +66,8 @@ absl::StatusOr<std::vector<std::string>> SplitCsvLine(absl::string_view line) {
       in_field_start = true;
       continue;
     }
-    if (in_field_start && absl::ascii_isspace(static_cast<unsigned char>(line[i]))) {
+    if (in_field_start &&
+        absl::ascii_isspace(static_cast<unsigned char>(line[i]))) {
       ++i;  // leading space before a possible quote
       continue;
     }
@@ -101,8 +102,9 @@ bool ParseIndex(const std::string& text, size_t* out) {
 
 std::string QuoteIfNeeded(const std::string& field) {
   if (field.find_first_of(",\"\n\r") == std::string::npos &&
-      (field.empty() || (!absl::ascii_isspace(static_cast<unsigned char>(field.front())) &&
-                         !absl::ascii_isspace(static_cast<unsigned char>(field.back()))))) {
+      (field.empty() ||
+       (!absl::ascii_isspace(static_cast<unsigned char>(field.front())) &&
+        !absl::ascii_isspace(static_cast<unsigned char>(field.back()))))) {
     return field;
   }
   std::string out = "\"";
@@ -134,7 +136,8 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
   PoseTable table;
   table.joint_count = joints.size();
   std::unordered_map<std::string, size_t> joint_by_name;
-  for (size_t j = 0; j < joints.size(); ++j) joint_by_name.emplace(joints[j], j);
+  for (size_t j = 0; j < joints.size(); ++j)
+    joint_by_name.emplace(joints[j], j);
   std::unordered_map<std::string, size_t> frame_by_label;
   // Which (frame, joint) pairs were seen, and on which line.
   std::vector<int> seen;  // frames x joints, 0: not seen
@@ -143,7 +146,8 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
   bool first_content_line = true;
 
   auto error = [&](int line, const std::string& what) {
-    return absl::InvalidArgumentError(absl::StrCat(source, ":", line, ": ", what));
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ":", line, ": ", what));
   };
 
   int line_no = 0;
@@ -161,7 +165,8 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
       continue;
     }
     auto fields = SplitCsvLine(line);
-    if (!fields.ok()) return error(line_no, std::string(fields.status().message()));
+    if (!fields.ok())
+      return error(line_no, std::string(fields.status().message()));
 
     if (first_content_line) {
       first_content_line = false;
@@ -184,9 +189,10 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
             }
           }
           if (!found) {
-            return error(line_no, absl::StrCat("header has no column \"",
-                                               kInputColumns[c],
-                                               "\" (want frame,joint,x,y,z,w)"));
+            return error(
+                line_no,
+                absl::StrCat("header has no column \"", kInputColumns[c],
+                             "\" (want frame,joint,x,y,z,w)"));
           }
           max_index = std::max(max_index, column[c]);
         }
@@ -197,8 +203,9 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
     }
 
     if (fields->size() < min_fields) {
-      return error(line_no, absl::StrCat("has ", fields->size(), " fields, want ",
-                                         min_fields, " (frame,joint,x,y,z,w)"));
+      return error(line_no,
+                   absl::StrCat("has ", fields->size(), " fields, want ",
+                                min_fields, " (frame,joint,x,y,z,w)"));
     }
     const std::string& frame = (*fields)[column[0]];
     const std::string& joint = (*fields)[column[1]];
@@ -214,18 +221,18 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
                                            joints.size(), " joints)"));
       }
     } else {
-      return error(line_no,
-                   absl::StrCat("joint \"", joint,
-                                "\" is not in the set (joints: ",
-                                absl::StrJoin(joints, ", "), ")"));
+      return error(line_no, absl::StrCat("joint \"", joint,
+                                         "\" is not in the set (joints: ",
+                                         absl::StrJoin(joints, ", "), ")"));
     }
 
     float q[4];
     for (int k = 0; k < 4; ++k) {
       const std::string& value = (*fields)[column[2 + k]];
       if (!ParseFloat(value, &q[k])) {
-        return error(line_no, absl::StrCat("column ", kInputColumns[2 + k],
-                                           ": \"", value, "\" is not a number"));
+        return error(line_no,
+                     absl::StrCat("column ", kInputColumns[2 + k], ": \"",
+                                  value, "\" is not a number"));
       }
     }
 
@@ -243,14 +250,17 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
     const size_t frame_index = frame_it->second;
     int& seen_line = seen[frame_index * joints.size() + joint_index];
     if (seen_line != 0) {
-      return error(line_no, absl::StrCat("frame \"", frame, "\" lists joint \"",
-                                         joints[joint_index], "\" again (first on line ",
-                                         seen_line, ")"));
+      return error(line_no,
+                   absl::StrCat("frame \"", frame, "\" lists joint \"",
+                                joints[joint_index], "\" again (first on line ",
+                                seen_line, ")"));
     }
     seen_line = line_no;
-    float* dst = &table.rotations[(frame_index * joints.size() + joint_index) * 4];
+    float* dst =
+        &table.rotations[(frame_index * joints.size() + joint_index) * 4];
     for (int k = 0; k < 4; ++k) dst[k] = q[k];
-    table.rows.push_back(PoseRow{frame, joint, frame_index, joint_index, line_no});
+    table.rows.push_back(
+        PoseRow{frame, joint, frame_index, joint_index, line_no});
     if (end == text.size()) break;
   }
   if (table.rows.empty()) {
@@ -269,26 +279,28 @@ absl::StatusOr<PoseTable> ReadPoseCsv(const std::string& path,
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return absl::NotFoundError(absl::StrCat(path, ": cannot open for reading: ",
-                                            std::strerror(errno)));
+    return absl::NotFoundError(absl::StrCat(
+        path, ": cannot open for reading: ", std::strerror(errno)));
   }
   text << in.rdbuf();
   if (in.bad()) return absl::DataLossError(absl::StrCat(path, ": read error"));
   return ParsePoseCsv(text.str(), joints, path);
 }
 
-std::string FormatResultCsv(const PoseTable& table, const PoseResults& results) {
-  std::string out = "frame,joint,x,y,z,w,status,swing_excess_deg,twist_excess_deg\n";
+std::string FormatResultCsv(const PoseTable& table,
+                            const PoseResults& results) {
+  std::string out =
+      "frame,joint,x,y,z,w,status,swing_excess_deg,twist_excess_deg\n";
   const std::vector<float>& rotations =
       results.rotations.empty() ? table.rotations : results.rotations;
   for (const PoseRow& row : table.rows) {
     const size_t i = row.frame_index * table.joint_count + row.joint_index;
     const float* q = &rotations[i * 4];
-    absl::StrAppend(&out, QuoteIfNeeded(row.frame), ",", QuoteIfNeeded(row.joint),
-                    ",", FormatFloat(q[0]), ",", FormatFloat(q[1]), ",",
-                    FormatFloat(q[2]), ",", FormatFloat(q[3]), ",",
-                    static_cast<int>(results.status[i]), ",",
-                    FormatFloat(results.swing_excess_deg[i]), ",",
+    absl::StrAppend(&out, QuoteIfNeeded(row.frame), ",",
+                    QuoteIfNeeded(row.joint), ",", FormatFloat(q[0]), ",",
+                    FormatFloat(q[1]), ",", FormatFloat(q[2]), ",",
+                    FormatFloat(q[3]), ",", static_cast<int>(results.status[i]),
+                    ",", FormatFloat(results.swing_excess_deg[i]), ",",
                     FormatFloat(results.twist_excess_deg[i]), "\n");
   }
   return out;

@@ -21,10 +21,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
-#include "absl/strings/string_view.h"
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 
 namespace jointlimits::cli {
 
@@ -39,7 +39,7 @@ struct PoseRow {
 struct PoseTable {
   std::vector<std::string> frames;  // labels, in order of first appearance
   size_t joint_count = 0;
-  std::vector<PoseRow> rows;        // in input order
+  std::vector<PoseRow> rows;  // in input order
   /// frames.size() x joint_count x 4 floats (x, y, z, w); joints a frame
   /// does not list hold the identity.
   std::vector<float> rotations;

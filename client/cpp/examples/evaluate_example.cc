@@ -50,12 +50,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (int i = 0; i < 3; ++i) {
-    std::printf("frame %d: status %d swing excess %.3f deg, clamped "
-                "(%.4f, %.4f, %.4f, %.4f)\n",
-                i, static_cast<unsigned char>(result->status()[i]),
-                result->swing_excess_deg(i), result->rotations(4 * i),
-                result->rotations(4 * i + 1), result->rotations(4 * i + 2),
-                result->rotations(4 * i + 3));
+    std::printf(
+        "frame %d: status %d swing excess %.3f deg, clamped "
+        "(%.4f, %.4f, %.4f, %.4f)\n",
+        i, static_cast<unsigned char>(result->status()[i]),
+        result->swing_excess_deg(i), result->rotations(4 * i),
+        result->rotations(4 * i + 1), result->rotations(4 * i + 2),
+        result->rotations(4 * i + 3));
   }
 
   // A stream of 16 batches, at most 4 in flight; results come back in order.

@@ -23,8 +23,7 @@ absl::Status FromGrpc(const grpc::Status& status, const char* method) {
 }
 
 std::chrono::system_clock::time_point DeadlineAfter(absl::Duration timeout) {
-  return std::chrono::system_clock::now() +
-         absl::ToChronoNanoseconds(timeout);
+  return std::chrono::system_clock::now() + absl::ToChronoNanoseconds(timeout);
 }
 
 }  // namespace
@@ -61,9 +60,9 @@ absl::Status BatchStatus(const v1::FrameResult& result) {
   if (!result.has_error() || result.error().code() == 0) {
     return absl::OkStatus();
   }
-  return absl::Status(static_cast<absl::StatusCode>(result.error().code()),
-                      absl::StrCat("batch ", result.seq(), ": ",
-                                   result.error().message()));
+  return absl::Status(
+      static_cast<absl::StatusCode>(result.error().code()),
+      absl::StrCat("batch ", result.seq(), ": ", result.error().message()));
 }
 
 absl::StatusOr<v1::LimitSet> ParseLimitSetJson(std::string_view json) {
@@ -73,9 +72,8 @@ absl::StatusOr<v1::LimitSet> ParseLimitSetJson(std::string_view json) {
   auto status = google::protobuf::util::JsonStringToMessage(
       google::protobuf::StringPiece(json.data(), json.size()), &set, options);
   if (!status.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("not a LimitSet in protobuf JSON: ",
-                     std::string(status.message())));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "not a LimitSet in protobuf JSON: ", std::string(status.message())));
   }
   return set;
 }
@@ -167,10 +165,9 @@ absl::Status StreamSession::FinishCall() {
   if (!protocol_error_.ok()) {
     status = protocol_error_;
   } else if (status.ok() && !unanswered_.empty()) {
-    status = absl::InternalError(
-        absl::StrCat("Stream: the server ended the stream with ",
-                     unanswered_.size(), " batches unanswered (first seq ",
-                     unanswered_.front(), ")"));
+    status = absl::InternalError(absl::StrCat(
+        "Stream: the server ended the stream with ", unanswered_.size(),
+        " batches unanswered (first seq ", unanswered_.front(), ")"));
   }
   final_status_ = status;
   return final_status_;
@@ -281,9 +278,8 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(ClientOptions options) {
     return absl::InvalidArgumentError("address: empty (want HOST:PORT)");
   }
   if (options.max_message_mb <= 0 || options.max_message_mb > 2047) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("max_message_mb: ", options.max_message_mb,
-                     " (want 1..2047)"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_message_mb: ", options.max_message_mb, " (want 1..2047)"));
   }
   grpc::ChannelArguments args;
   const int max_bytes = options.max_message_mb * 1024 * 1024;
@@ -292,8 +288,7 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(ClientOptions options) {
   std::shared_ptr<grpc::ChannelCredentials> credentials =
       options.credentials ? options.credentials
                           : grpc::InsecureChannelCredentials();
-  auto channel =
-      grpc::CreateCustomChannel(options.address, credentials, args);
+  auto channel = grpc::CreateCustomChannel(options.address, credentials, args);
   if (channel == nullptr) {
     return absl::InternalError(
         absl::StrCat("cannot create a channel to ", options.address));

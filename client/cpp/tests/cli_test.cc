@@ -31,37 +31,42 @@ constexpr double kPi = 3.14159265358979323846;
 std::string Examples() { return SourceDir() + "/examples/human_skeleton.json"; }
 
 std::string Describe(const CliResult& r) {
-  return absl::StrCat("exit ", r.exit_code, "\nstdout:\n", r.out, "\nstderr:\n", r.err);
+  return absl::StrCat("exit ", r.exit_code, "\nstdout:\n", r.out, "\nstderr:\n",
+                      r.err);
 }
 
 // "x,y,z,w" of the rotation by deg about a unit axis.
 std::string AxisAngle(double ax, double ay, double az, double deg) {
   const double h = deg * kPi / 360.0;
-  return absl::StrCat(ax * std::sin(h), ",", ay * std::sin(h), ",", az * std::sin(h),
-                      ",", std::cos(h));
+  return absl::StrCat(ax * std::sin(h), ",", ay * std::sin(h), ",",
+                      az * std::sin(h), ",", std::cos(h));
 }
 
 struct Row {
   std::map<std::string, std::string> cells;
   double num(const std::string& col) const {
     double v = 0;
-    EXPECT_TRUE(absl::SimpleAtod(cells.at(col), &v)) << col << "=" << cells.at(col);
+    EXPECT_TRUE(absl::SimpleAtod(cells.at(col), &v))
+        << col << "=" << cells.at(col);
     return v;
   }
   int status() const { return static_cast<int>(num("status")); }
 };
 
 std::vector<Row> ParseCsv(const std::string& text) {
-  std::vector<std::string> lines = absl::StrSplit(text, '\n', absl::SkipEmpty());
+  std::vector<std::string> lines =
+      absl::StrSplit(text, '\n', absl::SkipEmpty());
   std::vector<Row> rows;
   if (lines.empty()) return rows;
   std::vector<std::string> header = absl::StrSplit(lines[0], ',');
-  EXPECT_EQ(lines[0], "frame,joint,x,y,z,w,status,swing_excess_deg,twist_excess_deg");
+  EXPECT_EQ(lines[0],
+            "frame,joint,x,y,z,w,status,swing_excess_deg,twist_excess_deg");
   for (size_t i = 1; i < lines.size(); ++i) {
     std::vector<std::string> cells = absl::StrSplit(lines[i], ',');
     EXPECT_EQ(cells.size(), header.size()) << lines[i];
     Row row;
-    for (size_t c = 0; c < header.size() && c < cells.size(); ++c) row.cells[header[c]] = cells[c];
+    for (size_t c = 0; c < header.size() && c < cells.size(); ++c)
+      row.cells[header[c]] = cells[c];
     rows.push_back(row);
   }
   return rows;
@@ -72,17 +77,12 @@ std::vector<Row> ParseCsv(const std::string& text) {
 // degrees (20 past 10), the spine by index; frame 2 a zero quaternion
 // (invalid) and a non-unit identity.
 std::string SkeletonPoses() {
-  return absl::StrCat(
-      "frame,joint,x,y,z,w\n",
-      "0,spine,0,0,0,1\n",
-      "0,neck,", AxisAngle(1, 0, 0, 20), "\n",
-      "1,neck,", AxisAngle(1, 0, 0, 90), "\n",
-      "1,l_wrist,", AxisAngle(0, 0, 1, 30), "\n",
-      "1,0,", AxisAngle(0, 1, 0, 10), "\n",
-      "# a comment line\n",
-      "\n",
-      "2,r_knee,0,0,0,0\n",
-      "2,l_knee,0,0,0,2\n");
+  return absl::StrCat("frame,joint,x,y,z,w\n", "0,spine,0,0,0,1\n", "0,neck,",
+                      AxisAngle(1, 0, 0, 20), "\n", "1,neck,",
+                      AxisAngle(1, 0, 0, 90), "\n", "1,l_wrist,",
+                      AxisAngle(0, 0, 1, 30), "\n", "1,0,",
+                      AxisAngle(0, 1, 0, 10), "\n", "# a comment line\n", "\n",
+                      "2,r_knee,0,0,0,0\n", "2,l_knee,0,0,0,2\n");
 }
 
 class CliTest : public ::testing::Test {
@@ -124,7 +124,8 @@ TEST_F(CliTest, Health) {
 TEST_F(CliTest, PutGetListDelete) {
   CliResult r = Run({"put", Examples()});
   ASSERT_EQ(r.exit_code, 0) << Describe(r);
-  EXPECT_TRUE(absl::StrContains(r.out, "put human_skeleton: version ")) << r.out;
+  EXPECT_TRUE(absl::StrContains(r.out, "put human_skeleton: version "))
+      << r.out;
 
   r = Run({"get", "human_skeleton"});
   ASSERT_EQ(r.exit_code, 0) << Describe(r);
@@ -143,22 +144,26 @@ TEST_F(CliTest, PutGetListDelete) {
 
   r = Run({"list"});
   ASSERT_EQ(r.exit_code, 0) << Describe(r);
-  EXPECT_TRUE(absl::StrContains(r.out, absl::StrCat("human_skeleton\t", version, "\t14\n")))
+  EXPECT_TRUE(absl::StrContains(
+      r.out, absl::StrCat("human_skeleton\t", version, "\t14\n")))
       << r.out;
   r = Run({"list", "--json"});
   ASSERT_EQ(r.exit_code, 0) << Describe(r);
   EXPECT_TRUE(absl::StrContains(r.out, "\"human_skeleton\"")) << r.out;
 
   // Compare-and-swap through the CLI: a stale version is 109.
-  r = Run({"put", Examples(), "--expected-version", std::to_string(version + 5)});
+  r = Run(
+      {"put", Examples(), "--expected-version", std::to_string(version + 5)});
   EXPECT_EQ(r.exit_code, 109) << Describe(r);
   EXPECT_TRUE(absl::StrContains(r.err, "FAILED_PRECONDITION")) << r.err;
-  r = Run({"delete", "human_skeleton", "--expected-version", std::to_string(version + 5)});
+  r = Run({"delete", "human_skeleton", "--expected-version",
+           std::to_string(version + 5)});
   EXPECT_EQ(r.exit_code, 109) << Describe(r);
 
   r = Run({"delete", "human_skeleton"});
   ASSERT_EQ(r.exit_code, 0) << Describe(r);
-  EXPECT_EQ(r.out, absl::StrCat("deleted human_skeleton (was version ", version, ")\n"));
+  EXPECT_EQ(r.out, absl::StrCat("deleted human_skeleton (was version ", version,
+                                ")\n"));
   r = Run({"get", "human_skeleton"});
   EXPECT_EQ(r.exit_code, 105) << Describe(r);
   EXPECT_TRUE(absl::StrContains(r.err, "NOT_FOUND")) << r.err;
@@ -194,11 +199,11 @@ TEST_F(CliTest, UsageErrors) {
   // Neither or both of --set and --limits.
   CliResult r = RunCli({"check", "--in", in, "--out", dir_.File("o.csv")});
   EXPECT_EQ(r.exit_code, 2) << Describe(r);
-  r = RunCli({"check", "--set", "a", "--limits", Examples(), "--in", in, "--out",
-              dir_.File("o.csv")});
+  r = RunCli({"check", "--set", "a", "--limits", Examples(), "--in", in,
+              "--out", dir_.File("o.csv")});
   EXPECT_EQ(r.exit_code, 2) << Describe(r);
-  r = RunCli({"clamp", "--limits", Examples(), "--in", in, "--out", dir_.File("o.csv"),
-              "--projection", "sideways"});
+  r = RunCli({"clamp", "--limits", Examples(), "--in", in, "--out",
+              dir_.File("o.csv"), "--projection", "sideways"});
   EXPECT_EQ(r.exit_code, 2) << Describe(r);
   EXPECT_EQ(RunCli({"--help"}).exit_code, 0);
 }
@@ -211,8 +216,8 @@ TEST_F(CliTest, UnreachableServer) {
   EXPECT_TRUE(absl::StrContains(r.err, addr)) << r.err;
   const std::string in = dir_.File("in.csv");
   WriteFile(in, SkeletonPoses());
-  r = RunCli({"--addr", addr, "check", "--set", "human_skeleton", "--in", in, "--out",
-              dir_.File("o.csv")});
+  r = RunCli({"--addr", addr, "check", "--set", "human_skeleton", "--in", in,
+              "--out", dir_.File("o.csv")});
   EXPECT_EQ(r.exit_code, 114) << Describe(r);
 }
 
@@ -221,7 +226,8 @@ TEST_F(CliTest, CheckOnServer) {
   PutSkeleton();
   const std::string in = dir_.File("poses.csv"), out = dir_.File("result.csv");
   WriteFile(in, SkeletonPoses());
-  CliResult r = Run({"check", "--set", "human_skeleton", "--in", in, "--out", out});
+  CliResult r =
+      Run({"check", "--set", "human_skeleton", "--in", in, "--out", out});
   EXPECT_EQ(r.exit_code, 1) << Describe(r);
   std::vector<Row> rows = ParseCsv(ReadFile(out));
   ASSERT_EQ(rows.size(), 7u);
@@ -232,7 +238,8 @@ TEST_F(CliTest, CheckOnServer) {
   EXPECT_EQ(rows[2].cells["joint"], "neck");
   EXPECT_EQ(rows[2].status(), 1);  // swing outside
   EXPECT_NEAR(rows[2].num("swing_excess_deg"), 45.0, 1e-3);
-  EXPECT_NEAR(rows[2].num("x"), std::sin(kPi / 4), 1e-6);  // the input, unchanged
+  EXPECT_NEAR(rows[2].num("x"), std::sin(kPi / 4),
+              1e-6);               // the input, unchanged
   EXPECT_EQ(rows[3].status(), 2);  // twist outside
   EXPECT_NEAR(rows[3].num("twist_excess_deg"), 20.0, 1e-3);
   EXPECT_EQ(rows[4].cells["joint"], "0");  // as written
@@ -253,8 +260,8 @@ TEST_F(CliTest, ClampThenCheckLocally) {
   const std::string in = dir_.File("poses.csv"), out = dir_.File("clamped.csv");
   WriteFile(in, SkeletonPoses());
   for (const char* projection : {"radial", "nearest"}) {
-    CliResult r = Run({"clamp", "--set", "human_skeleton", "--in", in, "--out", out,
-                       "--projection", projection});
+    CliResult r = Run({"clamp", "--set", "human_skeleton", "--in", in, "--out",
+                       out, "--projection", projection});
     ASSERT_EQ(r.exit_code, 0) << Describe(r);
     std::vector<Row> rows = ParseCsv(ReadFile(out));
     ASSERT_EQ(rows.size(), 7u);
@@ -266,7 +273,8 @@ TEST_F(CliTest, ClampThenCheckLocally) {
     // The clamped file (with its extra columns) is valid input; the invalid
     // row came back as the rest pose, so everything is inside now.
     const std::string recheck = dir_.File("recheck.csv");
-    r = RunCli({"check", "--limits", Examples(), "--in", out, "--out", recheck});
+    r = RunCli(
+        {"check", "--limits", Examples(), "--in", out, "--out", recheck});
     EXPECT_EQ(r.exit_code, 0) << Describe(r) << ReadFile(recheck);
   }
 }
@@ -296,15 +304,17 @@ TEST_F(CliTest, LocalMatchesServer) {
   const std::string in = dir_.File("many.csv");
   WriteFile(in, poses);
   for (const char* command : {"check", "clamp"}) {
-    const std::string remote = dir_.File("remote.csv"), local = dir_.File("local.csv");
-    CliResult r = Run({command, "--set", "human_skeleton", "--in", in, "--out", remote,
-                       "--batch-frames", "5", "--window", "3"});
+    const std::string remote = dir_.File("remote.csv"),
+                      local = dir_.File("local.csv");
+    CliResult r = Run({command, "--set", "human_skeleton", "--in", in, "--out",
+                       remote, "--batch-frames", "5", "--window", "3"});
     ASSERT_LE(r.exit_code, 1) << Describe(r);
     // No server address at all for the local run.
-    CliResult l = RunCli({"--addr", "127.0.0.1:1", command, "--limits", Examples(), "--in",
-                          in, "--out", local});
+    CliResult l = RunCli({"--addr", "127.0.0.1:1", command, "--limits",
+                          Examples(), "--in", in, "--out", local});
     ASSERT_EQ(l.exit_code, r.exit_code) << Describe(l);
-    std::vector<Row> a = ParseCsv(ReadFile(remote)), b = ParseCsv(ReadFile(local));
+    std::vector<Row> a = ParseCsv(ReadFile(remote)),
+                     b = ParseCsv(ReadFile(local));
     ASSERT_EQ(a.size(), 57u * 14u);
     ASSERT_EQ(a.size(), b.size());
     int outside = 0;
@@ -326,7 +336,8 @@ TEST_F(CliTest, LocalMatchesServer) {
 TEST_F(CliTest, StdinAndStdout) {
   const std::string in = dir_.File("poses.csv");
   WriteFile(in, SkeletonPoses());
-  CliResult r = RunCli({"check", "--limits", Examples(), "--in", "-", "--out", "-"}, in);
+  CliResult r =
+      RunCli({"check", "--limits", Examples(), "--in", "-", "--out", "-"}, in);
   EXPECT_EQ(r.exit_code, 1) << Describe(r);
   EXPECT_EQ(ParseCsv(r.out).size(), 7u);
   EXPECT_TRUE(absl::StrContains(r.err, "7 rotations")) << r.err;
@@ -340,10 +351,13 @@ TEST_F(CliTest, InputAndOutputErrors) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {"frame,joint,x,y,z,w\n0,tail,0,0,0,1\n", ":2: joint \"tail\" is not in the set"},
-      {"frame,joint,x,y,z,w\n0,14,0,0,0,1\n", ":2: joint index 14 is out of range"},
+      {"frame,joint,x,y,z,w\n0,tail,0,0,0,1\n",
+       ":2: joint \"tail\" is not in the set"},
+      {"frame,joint,x,y,z,w\n0,14,0,0,0,1\n",
+       ":2: joint index 14 is out of range"},
       {"frame,joint,x,y,z,w\n0,neck,0,0,zero,1\n", ":2: column z"},
-      {"frame,joint,x,y,z,w\n0,neck,0,0,0,1\n0,neck,0,0,0,1\n", ":3: frame \"0\" lists joint"},
+      {"frame,joint,x,y,z,w\n0,neck,0,0,0,1\n0,neck,0,0,0,1\n",
+       ":3: frame \"0\" lists joint"},
       {"frame,joint,x,y,z\n0,neck,0,0,0\n", ":1: header has no column \"w\""},
       {"0,neck,0,0\n", ":1: has 4 fields"},
       {"frame,joint,x,y,z,w\n", "no rotations"},
@@ -351,18 +365,23 @@ TEST_F(CliTest, InputAndOutputErrors) {
   for (const Case& c : cases) {
     WriteFile(in, c.csv);
     for (bool local : {false, true}) {
-      CliResult r = local ? RunCli({"check", "--limits", Examples(), "--in", in, "--out", out})
-                          : Run({"check", "--set", "human_skeleton", "--in", in, "--out", out});
+      CliResult r = local ? RunCli({"check", "--limits", Examples(), "--in", in,
+                                    "--out", out})
+                          : Run({"check", "--set", "human_skeleton", "--in", in,
+                                 "--out", out});
       EXPECT_EQ(r.exit_code, 3) << c.csv << Describe(r);
-      EXPECT_TRUE(absl::StrContains(r.err, c.message)) << c.message << "\n" << r.err;
+      EXPECT_TRUE(absl::StrContains(r.err, c.message)) << c.message << "\n"
+                                                       << r.err;
     }
   }
   // A header-less file with the columns in order is fine.
   WriteFile(in, "0,neck,0,0,0,1\n");
-  EXPECT_EQ(RunCli({"check", "--limits", Examples(), "--in", in, "--out", out}).exit_code, 0);
+  EXPECT_EQ(RunCli({"check", "--limits", Examples(), "--in", in, "--out", out})
+                .exit_code,
+            0);
   // Missing input, unwritable output, unknown set, invalid local set.
-  CliResult r = RunCli({"check", "--limits", Examples(), "--in", dir_.File("nope.csv"),
-                        "--out", out});
+  CliResult r = RunCli({"check", "--limits", Examples(), "--in",
+                        dir_.File("nope.csv"), "--out", out});
   EXPECT_EQ(r.exit_code, 3) << Describe(r);
   r = RunCli({"clamp", "--limits", Examples(), "--in", in, "--out",
               dir_.File("no/such/dir/o.csv")});
@@ -372,10 +391,12 @@ TEST_F(CliTest, InputAndOutputErrors) {
   WriteFile(dir_.File("bad_limits.json"),
             R"({"name": "bad", "joints": [{"joint": "neck",
                 "twist": {"minDeg": 10, "maxDeg": -10}}]})");
-  r = RunCli({"check", "--limits", dir_.File("bad_limits.json"), "--in", in, "--out", out});
+  r = RunCli({"check", "--limits", dir_.File("bad_limits.json"), "--in", in,
+              "--out", out});
   EXPECT_EQ(r.exit_code, 5) << Describe(r);
   EXPECT_TRUE(absl::StrContains(r.err, "neck")) << r.err;
-  r = RunCli({"check", "--limits", dir_.File("nope.json"), "--in", in, "--out", out});
+  r = RunCli(
+      {"check", "--limits", dir_.File("nope.json"), "--in", in, "--out", out});
   EXPECT_EQ(r.exit_code, 3) << Describe(r);
 }
 

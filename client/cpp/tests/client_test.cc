@@ -1,6 +1,8 @@
 // jointlimits::client::Client against a real jointlimits-server: CRUD,
 // versions and compare-and-swap, every error, and Evaluate checked against
 // closed-form cases and against core/ evaluating the same set locally.
+#include "jointlimits/client/client.h"
+
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -11,7 +13,6 @@
 #include "absl/strings/match.h"
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
-#include "jointlimits/client/client.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "server/convert.h"
 #include "test_server.h"
@@ -27,12 +28,15 @@ constexpr double kPi = 3.14159265358979323846;
 // (x, y, z, w) of the rotation by `deg` about the unit axis (ax, ay, az).
 std::vector<float> AxisAngle(double ax, double ay, double az, double deg) {
   const double h = deg * kPi / 360.0;
-  return {static_cast<float>(ax * std::sin(h)), static_cast<float>(ay * std::sin(h)),
-          static_cast<float>(az * std::sin(h)), static_cast<float>(std::cos(h))};
+  return {static_cast<float>(ax * std::sin(h)),
+          static_cast<float>(ay * std::sin(h)),
+          static_cast<float>(az * std::sin(h)),
+          static_cast<float>(std::cos(h))};
 }
 
 v1::LimitSet Elbow(const std::string& name = "elbow") {
-  auto set = ParseLimitSetJson(R"({"name": "elbow", "joints": [{"joint": "r_elbow",
+  auto set =
+      ParseLimitSetJson(R"({"name": "elbow", "joints": [{"joint": "r_elbow",
       "ellipse": {"halfAngleXDeg": 10, "halfAngleYDeg": 145},
       "twist": {"minDeg": -80, "maxDeg": 90}}]})");
   EXPECT_TRUE(set.ok()) << set.status();
@@ -105,7 +109,8 @@ TEST_F(ClientTest, PutGetListDeleteWithVersions) {
   std::vector<std::string> names;
   for (const auto& s : *list) names.push_back(s.name());
   EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
-  EXPECT_NE(std::find(names.begin(), names.end(), "human_skeleton"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "human_skeleton"),
+            names.end());
   EXPECT_NE(std::find(names.begin(), names.end(), "crud_elbow"), names.end());
 
   // Compare-and-swap: a stale version changes nothing.
@@ -140,20 +145,24 @@ TEST_F(ClientTest, InvalidNamesAndLimitsAreInvalidArgument) {
   EXPECT_EQ(client_->Delete("").status().code(),
             absl::StatusCode::kInvalidArgument);
 
-  auto two_vertices = ParseLimitSetJson(R"({"name": "bad", "joints": [{"joint": "knee",
+  auto two_vertices =
+      ParseLimitSetJson(R"({"name": "bad", "joints": [{"joint": "knee",
       "polygon": {"vertices": [{"polarDeg": 30, "azimuthDeg": 0},
                                {"polarDeg": 30, "azimuthDeg": 120}]}}]})");
   ASSERT_TRUE(two_vertices.ok());
   auto put = client_->Put(*two_vertices);
   EXPECT_EQ(put.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(absl::StrContains(put.status().message(), "knee")) << put.status();
+  EXPECT_TRUE(absl::StrContains(put.status().message(), "knee"))
+      << put.status();
 
-  auto twist = ParseLimitSetJson(R"({"name": "bad", "joints": [{"joint": "wrist",
+  auto twist =
+      ParseLimitSetJson(R"({"name": "bad", "joints": [{"joint": "wrist",
       "twist": {"minDeg": 40, "maxDeg": -40}}]})");
   ASSERT_TRUE(twist.ok());
   put = client_->Put(*twist);
   EXPECT_EQ(put.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_TRUE(absl::StrContains(put.status().message(), "wrist")) << put.status();
+  EXPECT_TRUE(absl::StrContains(put.status().message(), "wrist"))
+      << put.status();
   EXPECT_EQ(client_->Get("bad").status().code(), absl::StatusCode::kNotFound);
 }
 
@@ -162,7 +171,8 @@ TEST_F(ClientTest, ParseLimitSetJsonRejectsUnknownFields) {
   EXPECT_EQ(set.status().code(), absl::StatusCode::kInvalidArgument);
   auto file = ReadLimitSetFile("/nonexistent/limits.json");
   EXPECT_EQ(file.status().code(), absl::StatusCode::kNotFound);
-  EXPECT_TRUE(absl::StrContains(file.status().message(), "/nonexistent/limits.json"));
+  EXPECT_TRUE(
+      absl::StrContains(file.status().message(), "/nonexistent/limits.json"));
   // Round trip through the JSON printer.
   auto again = ParseLimitSetJson(LimitSetToJson(Skeleton()));
   ASSERT_TRUE(again.ok()) << again.status();
@@ -174,7 +184,9 @@ TEST_F(ClientTest, ParseLimitSetJsonRejectsUnknownFields) {
 TEST_F(ClientTest, EvaluateClosedFormElbow) {
   ASSERT_TRUE(client_->Put(Elbow("cf_elbow")).ok());
   std::vector<float> rotations;
-  auto add = [&](std::vector<float> q) { rotations.insert(rotations.end(), q.begin(), q.end()); };
+  auto add = [&](std::vector<float> q) {
+    rotations.insert(rotations.end(), q.begin(), q.end());
+  };
   add({0, 0, 0, 1});              // identity: inside
   add(AxisAngle(1, 0, 0, 90));    // +z toward -y by 90: inside 145
   add(AxisAngle(0, 1, 0, 90));    // +z toward +x by 90: 80 past 10
@@ -208,7 +220,8 @@ TEST_F(ClientTest, EvaluateClosedFormElbow) {
   const std::vector<float> want = AxisAngle(0, 1, 0, 10);
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(r->rotations(8 + k), want[k], 1e-5);
   // Twist 100 clamps to 90, twist -120 to -80.
-  const std::vector<float> t90 = AxisAngle(0, 0, 1, 90), tm80 = AxisAngle(0, 0, 1, -80);
+  const std::vector<float> t90 = AxisAngle(0, 0, 1, 90),
+                           tm80 = AxisAngle(0, 0, 1, -80);
   for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(r->rotations(12 + k), t90[k], 1e-5);
     EXPECT_NEAR(r->rotations(16 + k), tm80[k], 1e-5);
@@ -226,7 +239,8 @@ TEST_F(ClientTest, EvaluateErrors) {
   ASSERT_TRUE(client_->Put(Elbow("err_elbow")).ok());
   std::vector<float> one = {0, 0, 0, 1};
   auto missing = client_->Evaluate("no_such_set", 1, one);
-  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound) << missing.status();
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kNotFound)
+      << missing.status();
   EXPECT_TRUE(absl::StartsWith(missing.status().message(), "Evaluate: "));
   auto short_batch = client_->Evaluate("err_elbow", 2, one);
   EXPECT_EQ(short_batch.status().code(), absl::StatusCode::kInvalidArgument);
@@ -257,10 +271,12 @@ TEST_F(ClientTest, EvaluateMatchesLocalCore) {
     n = std::sqrt(n);
     for (int k = 0; k < 4; ++k) rotations[i * 4 + k] /= n;
   }
-  for (auto [wire, core] : {std::pair{v1::PROJECTION_RADIAL, Projection::kRadial},
-                            std::pair{v1::PROJECTION_NEAREST, Projection::kNearest}}) {
-    auto r = client_->Evaluate(skeleton.name(), frames, rotations,
-                               {.clamp = true, .projection = wire, .report_excess = true});
+  for (auto [wire, core] :
+       {std::pair{v1::PROJECTION_RADIAL, Projection::kRadial},
+        std::pair{v1::PROJECTION_NEAREST, Projection::kNearest}}) {
+    auto r = client_->Evaluate(
+        skeleton.name(), frames, rotations,
+        {.clamp = true, .projection = wire, .report_excess = true});
     ASSERT_TRUE(r.ok()) << r.status();
     std::vector<uint8_t> status(frames * joints);
     std::vector<float> swing(frames * joints), twist(frames * joints),
@@ -289,7 +305,8 @@ TEST(ClientConnectTest, UnreachableServerIsUnavailable) {
                                  .timeout = absl::Seconds(5)});
   ASSERT_TRUE(client.ok());
   auto list = (*client)->List();
-  EXPECT_EQ(list.status().code(), absl::StatusCode::kUnavailable) << list.status();
+  EXPECT_EQ(list.status().code(), absl::StatusCode::kUnavailable)
+      << list.status();
   EXPECT_TRUE(absl::StartsWith(list.status().message(), "ListLimitSets: "));
   auto health = (*client)->Health();
   EXPECT_EQ(health.status().code(), absl::StatusCode::kUnavailable);
@@ -304,7 +321,8 @@ TEST(ClientConnectTest, WaitForReadyTimesOutWithDeadlineExceeded) {
                                  .wait_for_ready = true});
   ASSERT_TRUE(client.ok());
   auto list = (*client)->List();
-  EXPECT_EQ(list.status().code(), absl::StatusCode::kDeadlineExceeded) << list.status();
+  EXPECT_EQ(list.status().code(), absl::StatusCode::kDeadlineExceeded)
+      << list.status();
 }
 
 TEST(ClientSeedTest, SeededServerServesTheExamples) {
@@ -318,7 +336,8 @@ TEST(ClientSeedTest, SeededServerServesTheExamples) {
   // Identity for every joint is inside every limit of the examples' joints
   // whose twist range holds 0 and whose swing holds +z (all of them).
   std::vector<float> identity;
-  for (int j = 0; j < got->joints_size(); ++j) identity.insert(identity.end(), {0, 0, 0, 1});
+  for (int j = 0; j < got->joints_size(); ++j)
+    identity.insert(identity.end(), {0, 0, 0, 1});
   auto r = (*client)->Evaluate("human_skeleton", 1, identity);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->violating_frames(), 0u);

@@ -41,7 +41,8 @@ TEST(PoseCsvTest, HeaderNamesAndIndicesFramesInOrder) {
 }
 
 TEST(PoseCsvTest, ReorderedAndExtraColumns) {
-  auto t = ParsePoseCsv("w,z,note,y,x,joint,frame\n1,0,hello,0,0.5,hip,a\n", kJoints, "t");
+  auto t = ParsePoseCsv("w,z,note,y,x,joint,frame\n1,0,hello,0,0.5,hip,a\n",
+                        kJoints, "t");
   ASSERT_TRUE(t.ok()) << t.status();
   EXPECT_EQ(t->rotations[0], 0.5f);
   EXPECT_EQ(t->rotations[3], 1.0f);
@@ -54,13 +55,16 @@ TEST(PoseCsvTest, Errors) {
   };
   for (const Case& c : std::vector<Case>{
            {"0,hip,0,0,0\n", "t:1: has 5 fields"},
-           {"0,elbow,0,0,0,1\n", "t:1: joint \"elbow\" is not in the set (joints: hip, knee, ankle)"},
+           {"0,elbow,0,0,0,1\n",
+            "t:1: joint \"elbow\" is not in the set (joints: hip, knee, "
+            "ankle)"},
            {"0,3,0,0,0,1\n", "joint index 3 is out of range"},
            {"0,hip,0,0,0,1e99\n", "column w"},
            {"0,hip,0,,0,1\n", "column y"},
            {",hip,0,0,0,1\n", "empty frame label"},
            {"0,\"hip,0,0,0,1\n", "unterminated quoted field"},
-           {"0,hip,0,0,0,1\n0,0,0,0,0,1\n", "t:2: frame \"0\" lists joint \"hip\" again (first on line 1)"},
+           {"0,hip,0,0,0,1\n0,0,0,0,0,1\n",
+            "t:2: frame \"0\" lists joint \"hip\" again (first on line 1)"},
            {"frame,joint,x,y,w\n", "header has no column \"z\""},
            {"# only a comment\n", "no rotations"},
        }) {
@@ -72,8 +76,9 @@ TEST(PoseCsvTest, Errors) {
 }
 
 TEST(PoseCsvTest, ResultCsv) {
-  auto t = ParsePoseCsv("frame,joint,x,y,z,w\n\"a,b\",knee,0,0,0.70710677,0.70710677\n",
-                        kJoints, "t");
+  auto t = ParsePoseCsv(
+      "frame,joint,x,y,z,w\n\"a,b\",knee,0,0,0.70710677,0.70710677\n", kJoints,
+      "t");
   ASSERT_TRUE(t.ok()) << t.status();
   PoseResults r;
   r.status = {0, 3, 0};

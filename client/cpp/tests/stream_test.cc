@@ -79,11 +79,12 @@ TEST_F(StreamTest, ResultsInOrderAndEqualToUnary) {
   for (uint32_t b = 0; b < 120; ++b) {
     const uint32_t frames = 1 + (b * 7) % 23;
     auto rotations = RandomRotations(frames * 2, 100 + b);
-    batches.push_back(MakeBatch("two", frames, rotations,
-                                {.clamp = b % 2 == 0,
-                                 .projection = b % 3 == 0 ? v1::PROJECTION_NEAREST
-                                                          : v1::PROJECTION_RADIAL,
-                                 .report_excess = b % 4 != 1}));
+    batches.push_back(
+        MakeBatch("two", frames, rotations,
+                  {.clamp = b % 2 == 0,
+                   .projection = b % 3 == 0 ? v1::PROJECTION_NEAREST
+                                            : v1::PROJECTION_RADIAL,
+                   .report_excess = b % 4 != 1}));
   }
   for (size_t window : {1u, 4u, 32u}) {
     auto session = client_->OpenStream({.window = window});
@@ -114,7 +115,8 @@ TEST_F(StreamTest, ResultsInOrderAndEqualToUnary) {
     }
     EXPECT_EQ(next + rest.size(), batches.size());
     EXPECT_TRUE((*session)->Finish().ok());
-    EXPECT_EQ((*session)->Next().status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_EQ((*session)->Next().status().code(),
+              absl::StatusCode::kFailedPrecondition);
     // Compare the tail with unary calls.
     for (const v1::FrameResult& r : rest) {
       ASSERT_EQ(r.seq(), next + 1);
@@ -156,13 +158,13 @@ TEST_F(StreamTest, BadBatchesInTheMiddle) {
     batches.back().set_seq(1000 + 10 * i);  // the caller's own seqs are kept
   }
   std::vector<v1::FrameResult> results;
-  absl::Status status = client_->EvaluateStream(
-      batches,
-      [&](v1::FrameResult r) {
-        results.push_back(std::move(r));
-        return absl::OkStatus();
-      },
-      {.window = 4});
+  absl::Status status =
+      client_->EvaluateStream(batches,
+                              [&](v1::FrameResult r) {
+                                results.push_back(std::move(r));
+                                return absl::OkStatus();
+                              },
+                              {.window = 4});
   ASSERT_TRUE(status.ok()) << status;
   ASSERT_EQ(results.size(), batches.size());
   for (int i = 0; i < 30; ++i) {
@@ -188,9 +190,10 @@ TEST_F(StreamTest, BadBatchesInTheMiddle) {
 TEST_F(StreamTest, LargeBatchesSentBeforeAnyRead) {
   const uint32_t frames = 40000;  // 80000 rotations, 1.25 MB per batch
   auto rotations = RandomRotations(frames * 2, 99);
-  v1::FrameBatch batch =
-      MakeBatch("two", frames, rotations, {.clamp = true, .report_excess = true});
-  auto session = client_->OpenStream({.window = 3, .timeout = absl::Seconds(120)});
+  v1::FrameBatch batch = MakeBatch("two", frames, rotations,
+                                   {.clamp = true, .report_excess = true});
+  auto session =
+      client_->OpenStream({.window = 3, .timeout = absl::Seconds(120)});
   ASSERT_TRUE(session.ok());
   const int count = 12;
   for (int i = 0; i < count; ++i) {
@@ -218,7 +221,8 @@ TEST_F(StreamTest, SenderAndReceiverThreads) {
     for (int i = 0; i < count; ++i) {
       auto r = (*session)->Next();
       // Next may run ahead of Send: retry until the batch is sent.
-      while (!r.ok() && r.status().code() == absl::StatusCode::kFailedPrecondition) {
+      while (!r.ok() &&
+             r.status().code() == absl::StatusCode::kFailedPrecondition) {
         std::this_thread::yield();
         r = (*session)->Next();
       }
@@ -255,21 +259,24 @@ TEST_F(StreamTest, MisuseIsReported) {
             absl::StatusCode::kInvalidArgument);
   auto session = client_->OpenStream();
   ASSERT_TRUE(session.ok());
-  EXPECT_EQ((*session)->Next().status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ((*session)->Next().status().code(),
+            absl::StatusCode::kFailedPrecondition);
   EXPECT_TRUE((*session)->Finish().ok());
   EXPECT_TRUE((*session)->Finish().ok());  // idempotent
   // A session dropped with batches in flight cancels cleanly.
   auto dropped = client_->OpenStream({.window = 4});
   ASSERT_TRUE(dropped.ok());
   auto rotations = RandomRotations(2, 1);
-  for (int i = 0; i < 4; ++i) ASSERT_TRUE((*dropped)->Send(MakeBatch("two", 1, rotations)).ok());
+  for (int i = 0; i < 4; ++i)
+    ASSERT_TRUE((*dropped)->Send(MakeBatch("two", 1, rotations)).ok());
   dropped->reset();
 }
 
 TEST_F(StreamTest, StreamDeadline) {
   // A deadline already near: the call fails with DEADLINE_EXCEEDED (or is
   // answered in time); it never hangs.
-  auto session = client_->OpenStream({.window = 1, .timeout = absl::Milliseconds(1)});
+  auto session =
+      client_->OpenStream({.window = 1, .timeout = absl::Milliseconds(1)});
   ASSERT_TRUE(session.ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   auto rotations = RandomRotations(2, 1);
@@ -287,7 +294,8 @@ TEST(StreamShutdownTest, ServerShutdownEndsTheSession) {
   auto client = Client::Connect({.address = (*server)->address()});
   ASSERT_TRUE(client.ok());
   ASSERT_TRUE((*client)->Put(TwoJoints("two")).ok());
-  auto session = (*client)->OpenStream({.window = 2, .timeout = absl::Seconds(60)});
+  auto session =
+      (*client)->OpenStream({.window = 2, .timeout = absl::Seconds(60)});
   ASSERT_TRUE(session.ok());
   auto rotations = RandomRotations(2, 1);
   ASSERT_TRUE((*session)->Send(MakeBatch("two", 1, rotations)).ok());

@@ -45,7 +45,8 @@ int WaitFor(pid_t pid, std::chrono::milliseconds timeout) {
 pid_t Spawn(const std::vector<std::string>& argv, const std::string& in,
             const std::string& out, const std::string& err, bool append) {
   std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  for (const std::string& a : argv)
+    args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   pid_t pid = ::fork();
   if (pid != 0) return pid;
@@ -70,7 +71,9 @@ std::string SourceDir() {
 std::string ServerBin() {
   return EnvOr("JOINTLIMITS_SERVER_BIN", JOINTLIMITS_TEST_SERVER_BIN);
 }
-std::string CliBin() { return EnvOr("JOINTLIMITS_CLI_BIN", JOINTLIMITS_TEST_CLI_BIN); }
+std::string CliBin() {
+  return EnvOr("JOINTLIMITS_CLI_BIN", JOINTLIMITS_TEST_CLI_BIN);
+}
 
 TempDir::TempDir() {
   std::string base = EnvOr("TMPDIR", "/tmp");
@@ -131,7 +134,8 @@ absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
     options.timeout = absl::Milliseconds(500);
     auto client = Client::Connect(options);
     if (!client.ok()) return client.status();
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(30);
     bool exited = false;
     while (std::chrono::steady_clock::now() < deadline) {
       int status = 0;

@@ -82,7 +82,8 @@ std::vector<double> Numbers(const json& a) {
 
 std::vector<bool> Flags(const json& a) {
   std::vector<bool> out;
-  for (const json& x : a) out.push_back(x.is_boolean() ? x.get<bool>() : x.get<int>() != 0);
+  for (const json& x : a)
+    out.push_back(x.is_boolean() ? x.get<bool>() : x.get<int>() != 0);
   return out;
 }
 
@@ -91,26 +92,32 @@ Vector Load(const std::string& path) {
   if (!in) throw std::runtime_error("cannot open " + path);
   const json doc = json::parse(in);
   if (doc.at("format") != "jointlimits-vectors/1") {
-    throw std::runtime_error(path + ": unknown format " + doc.at("format").dump());
+    throw std::runtime_error(path + ": unknown format " +
+                             doc.at("format").dump());
   }
   Vector v;
   v.file = path;
   v.name = doc.at("name").get<std::string>();
   // The limit set goes to the server as is: the protobuf JSON mapping.
   auto set = ParseLimitSetJson(doc.at("limit_set").dump());
-  if (!set.ok()) throw std::runtime_error(path + ": " + std::string(set.status().message()));
+  if (!set.ok())
+    throw std::runtime_error(path + ": " + std::string(set.status().message()));
   v.set = *set;
   v.frames = doc.at("frame_count").get<size_t>();
   v.joints = doc.at("joint_count").get<size_t>();
   if (v.joints != static_cast<size_t>(v.set.joints_size()) || v.joints > 1024) {
-    throw std::runtime_error(path + ": joint_count does not match the limit set");
+    throw std::runtime_error(path +
+                             ": joint_count does not match the limit set");
   }
   for (int j = 0; j < v.set.joints_size(); ++j) {
-    v.free_swing_joint[j] = v.set.joints(j).swing_case() == v1::JointLimit::SWING_NOT_SET;
+    v.free_swing_joint[j] =
+        v.set.joints(j).swing_case() == v1::JointLimit::SWING_NOT_SET;
   }
   const size_t n = v.frames * v.joints;
-  for (const json& x : doc.at("rotations")) v.rotations.push_back(static_cast<float>(JsonNumber(x)));
-  if (v.rotations.size() != 4 * n) throw std::runtime_error(path + ": rotations length");
+  for (const json& x : doc.at("rotations"))
+    v.rotations.push_back(static_cast<float>(JsonNumber(x)));
+  if (v.rotations.size() != 4 * n)
+    throw std::runtime_error(path + ": rotations length");
   const json& opt = doc.at("options");
   v.options.clamp = opt.at("clamp").get<bool>();
   v.options.report_excess = opt.at("report_excess").get<bool>();
@@ -126,16 +133,19 @@ Vector Load(const std::string& path) {
   if (v.options.report_excess) {
     v.swing = Numbers(exp.at("swing_excess_deg"));
     v.twist = Numbers(exp.at("twist_excess_deg"));
-    if (v.swing.size() != n || v.twist.size() != n) throw std::runtime_error(path + ": excess length");
+    if (v.swing.size() != n || v.twist.size() != n)
+      throw std::runtime_error(path + ": excess length");
   }
   if (v.options.clamp) {
     v.clamped = Numbers(exp.at("rotations"));
-    if (v.clamped.size() != 4 * n) throw std::runtime_error(path + ": clamped length");
+    if (v.clamped.size() != 4 * n)
+      throw std::runtime_error(path + ": clamped length");
   }
   v.near_boundary = Flags(doc.at("near_boundary"));
   v.near_180 = Flags(doc.at("near_180"));
   v.near_tie = Flags(doc.at("near_tie"));
-  if (v.near_boundary.size() != n || v.near_180.size() != n || v.near_tie.size() != n) {
+  if (v.near_boundary.size() != n || v.near_180.size() != n ||
+      v.near_tie.size() != n) {
     throw std::runtime_error(path + ": flags length");
   }
   for (const auto& [key, value] : doc.at("loose_tol_deg").items()) {
@@ -178,7 +188,9 @@ class Failures {
  public:
   explicit Failures(std::string where) : where_(std::move(where)) {}
   ~Failures() {
-    if (count_ > 0) ADD_FAILURE() << where_ << ": " << count_ << " mismatches\n" << text_.str();
+    if (count_ > 0)
+      ADD_FAILURE() << where_ << ": " << count_ << " mismatches\n"
+                    << text_.str();
   }
   void Add(size_t i, const std::string& what) {
     if (++count_ <= kMaxReported) text_ << "  [" << i << "] " << what << "\n";
@@ -212,9 +224,10 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
   v1::FrameResult again;
   if (v.options.clamp) {
     std::vector<float> clamped(r.rotations().begin(), r.rotations().end());
-    auto a = client.Evaluate(v.set.name(), static_cast<uint32_t>(v.frames), clamped,
-                             {.report_excess = true});
-    ASSERT_TRUE(a.ok()) << where << ": re-evaluating the clamped outputs: " << a.status();
+    auto a = client.Evaluate(v.set.name(), static_cast<uint32_t>(v.frames),
+                             clamped, {.report_excess = true});
+    ASSERT_TRUE(a.ok()) << where << ": re-evaluating the clamped outputs: "
+                        << a.status();
     again = *std::move(a);
   }
 
@@ -222,13 +235,16 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
   bool any_near_boundary = false;
   for (size_t i = 0; i < n; ++i) {
     const size_t joint = i % v.joints;
-    const uint8_t want = v.status[i], have = static_cast<uint8_t>(r.status()[i]);
+    const uint8_t want = v.status[i],
+                  have = static_cast<uint8_t>(r.status()[i]);
     const bool invalid = (want & kStatusInvalidInput) != 0;
     const double tol = v.Tol(i);
     any_near_boundary = any_near_boundary || v.near_boundary[i];
-    if ((have & ~uint8_t{15}) != 0) fails.Add(i, absl::StrCat("status ", have, " has unknown bits"));
+    if ((have & ~uint8_t{15}) != 0)
+      fails.Add(i, absl::StrCat("status ", have, " has unknown bits"));
     if ((have & 12) != (want & 12)) {
-      fails.Add(i, absl::StrCat("hygiene bits: status ", have, ", expected ", want));
+      fails.Add(
+          i, absl::StrCat("hygiene bits: status ", have, ", expected ", want));
     }
     if (!v.near_boundary[i] && (have & 3) != (want & 3)) {
       fails.Add(i, absl::StrCat("verdict: status ", have, ", expected ", want));
@@ -239,9 +255,11 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
       const double gs = r.swing_excess_deg(static_cast<int>(i));
       const double gt = r.twist_excess_deg(static_cast<int>(i));
       if (!std::isfinite(gs) || !std::isfinite(gt) || gs < 0.0 || gt < 0.0) {
-        fails.Add(i, absl::StrCat("excess not finite and >= 0: ", gs, ", ", gt));
+        fails.Add(i,
+                  absl::StrCat("excess not finite and >= 0: ", gs, ", ", gt));
       } else if (invalid && (gs != 0.0 || gt != 0.0)) {
-        fails.Add(i, absl::StrCat("invalid input reports excess ", gs, ", ", gt));
+        fails.Add(i,
+                  absl::StrCat("invalid input reports excess ", gs, ", ", gt));
       } else {
         if (!(have & kStatusSwingOutside) && gs != 0.0) {
           fails.Add(i, absl::StrCat("swing inside but excess ", gs));
@@ -251,10 +269,12 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
         }
         if (same && !v.near_180[i]) {
           if (std::abs(gs - v.swing[i]) > tol) {
-            fails.Add(i, absl::StrCat("swing excess ", gs, ", expected ", v.swing[i], " (tol ", tol, ")"));
+            fails.Add(i, absl::StrCat("swing excess ", gs, ", expected ",
+                                      v.swing[i], " (tol ", tol, ")"));
           }
           if (std::abs(gt - v.twist[i]) > tol) {
-            fails.Add(i, absl::StrCat("twist excess ", gt, ", expected ", v.twist[i], " (tol ", tol, ")"));
+            fails.Add(i, absl::StrCat("twist excess ", gt, ", expected ",
+                                      v.twist[i], " (tol ", tol, ")"));
           }
         }
       }
@@ -278,24 +298,32 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
       }
       if (invalid) {
         if (RotationAngleDeg(q, e) > tol) {
-          fails.Add(i, absl::StrCat("invalid input: output is ", RotationAngleDeg(q, e),
+          fails.Add(i, absl::StrCat("invalid input: output is ",
+                                    RotationAngleDeg(q, e),
                                     " deg from the rest pose"));
         }
         continue;
       }
-      const double dot = (q[0] * in[0] + q[1] * in[1] + q[2] * in[2] + q[3] * in[3]) /
-                         (Norm4(q) * Norm4(in));
-      if (dot < -kHemisphereSlack) fails.Add(i, "output not in the input's hemisphere");
-      if (same && !v.near_180[i] && !v.near_tie[i] && RotationAngleDeg(q, e) > tol) {
-        fails.Add(i, absl::StrCat("clamped rotation is ", RotationAngleDeg(q, e),
-                                  " deg from the expected (tol ", tol, ")"));
+      const double dot =
+          (q[0] * in[0] + q[1] * in[1] + q[2] * in[2] + q[3] * in[3]) /
+          (Norm4(q) * Norm4(in));
+      if (dot < -kHemisphereSlack)
+        fails.Add(i, "output not in the input's hemisphere");
+      if (same && !v.near_180[i] && !v.near_tie[i] &&
+          RotationAngleDeg(q, e) > tol) {
+        fails.Add(i,
+                  absl::StrCat("clamped rotation is ", RotationAngleDeg(q, e),
+                               " deg from the expected (tol ", tol, ")"));
       }
       const double slack = tol + kNearBoundaryDeg;
       const double as = again.swing_excess_deg(static_cast<int>(i));
       const double at = again.twist_excess_deg(static_cast<int>(i));
-      if (as > slack) fails.Add(i, absl::StrCat("clamped output is still ", as, " deg outside (swing)"));
+      if (as > slack)
+        fails.Add(i, absl::StrCat("clamped output is still ", as,
+                                  " deg outside (swing)"));
       if (at > slack && !(v.near_180[i] && v.free_swing_joint[joint])) {
-        fails.Add(i, absl::StrCat("clamped output is still ", at, " deg outside (twist)"));
+        fails.Add(i, absl::StrCat("clamped output is still ", at,
+                                  " deg outside (twist)"));
       }
     }
   }
@@ -304,13 +332,15 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
   for (size_t f = 0; f < v.frames; ++f) {
     bool g = false, e = false;
     for (size_t j = 0; j < v.joints; ++j) {
-      g = g || (static_cast<uint8_t>(r.status()[f * v.joints + j]) & kStatusOutside);
+      g = g ||
+          (static_cast<uint8_t>(r.status()[f * v.joints + j]) & kStatusOutside);
       e = e || (v.status[f * v.joints + j] & kStatusOutside);
     }
     from_status += g;
     expected += e;
   }
-  EXPECT_EQ(r.violating_frames(), from_status) << where << ": violating frames vs status bytes";
+  EXPECT_EQ(r.violating_frames(), from_status)
+      << where << ": violating frames vs status bytes";
   if (!any_near_boundary) {
     EXPECT_EQ(r.violating_frames(), expected) << where;
   }
@@ -319,9 +349,12 @@ void CheckResult(const Vector& v, const v1::FrameResult& r, Client& client,
 // The stream's batches, concatenated back into one FrameResult.
 void Append(v1::FrameResult* all, const v1::FrameResult& part) {
   all->mutable_status()->append(part.status());
-  all->mutable_swing_excess_deg()->Add(part.swing_excess_deg().begin(), part.swing_excess_deg().end());
-  all->mutable_twist_excess_deg()->Add(part.twist_excess_deg().begin(), part.twist_excess_deg().end());
-  all->mutable_rotations()->Add(part.rotations().begin(), part.rotations().end());
+  all->mutable_swing_excess_deg()->Add(part.swing_excess_deg().begin(),
+                                       part.swing_excess_deg().end());
+  all->mutable_twist_excess_deg()->Add(part.twist_excess_deg().begin(),
+                                       part.twist_excess_deg().end());
+  all->mutable_rotations()->Add(part.rotations().begin(),
+                                part.rotations().end());
   all->set_violating_frames(all->violating_frames() + part.violating_frames());
   if (part.has_error()) *all->mutable_error() = part.error();
 }
@@ -354,8 +387,8 @@ TEST_P(VectorsTest, ThroughEvaluateAndStream) {
   auto stored = (*client)->Put(v.set);
   ASSERT_TRUE(stored.ok()) << v.name << ": " << stored.status();
 
-  auto unary = (*client)->Evaluate(v.set.name(), static_cast<uint32_t>(v.frames),
-                                   v.rotations, v.options);
+  auto unary = (*client)->Evaluate(
+      v.set.name(), static_cast<uint32_t>(v.frames), v.rotations, v.options);
   ASSERT_TRUE(unary.ok()) << v.name << ": " << unary.status();
   EXPECT_EQ(unary->limit_set_version(), stored->version());
   CheckResult(v, *unary, **client, v.name + " via Evaluate");

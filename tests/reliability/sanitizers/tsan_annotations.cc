@@ -78,12 +78,10 @@ F Real(std::atomic<void*>* slot, const char* name) {
   return reinterpret_cast<F>(f);
 }
 
-#define REAL(ret, sym, ...)                             \
-  static std::atomic<void*> slot_##sym{nullptr};        \
-  using fn_##sym = ret (*)(__VA_ARGS__);                \
-  static fn_##sym real_##sym() {                        \
-    return Real<fn_##sym>(&slot_##sym, #sym);           \
-  }
+#define REAL(ret, sym, ...)                      \
+  static std::atomic<void*> slot_##sym{nullptr}; \
+  using fn_##sym = ret (*)(__VA_ARGS__);         \
+  static fn_##sym real_##sym() { return Real<fn_##sym>(&slot_##sym, #sym); }
 
 // Mangled names of absl (Debian's inline namespace "debian3").
 REAL(void, _ZN4absl7debian35Mutex4LockEv, void*)
@@ -143,7 +141,8 @@ bool AwaitUntil(void* mu, const void* cond, double deadline) {
     if (deadline >= 0 && deadline < until) until = deadline;
     timespec ts;
     ts.tv_sec = static_cast<time_t>(until);
-    ts.tv_nsec = static_cast<long>((until - static_cast<double>(ts.tv_sec)) * 1e9);
+    ts.tv_nsec =
+        static_cast<long>((until - static_cast<double>(ts.tv_sec)) * 1e9);
     pthread_cond_timedwait(&g_wake, &g_wake_mu, &ts);
     pthread_mutex_unlock(&g_wake_mu);
     g_awaiting.fetch_sub(1, std::memory_order_acq_rel);

@@ -26,7 +26,8 @@ double ExactBoundaryPolarDeg(const SwingLimit& swing, double alpha_deg);
 /// are ignored (the baseline is for joints with identity frames).
 class PaperTable {
  public:
-  static absl::StatusOr<PaperTable> Build(const JointLimitSpec& joint, int bins);
+  static absl::StatusOr<PaperTable> Build(const JointLimitSpec& joint,
+                                          int bins);
 
   /// Status bits as in evaluate.h (swing, twist); `clamped` may be null.
   void Evaluate(const float* in, size_t count, uint8_t* status,

@@ -7,9 +7,9 @@
 // grpc::StatusCode share their numbers) and its message is prefixed with the
 // method, e.g. `GetLimitSet: limit set "arm" not found`.
 //
-//   auto client = jointlimits::client::Client::Connect({.address = "127.0.0.1:50051"});
-//   if (!client.ok()) ...
-//   auto result = (*client)->Evaluate("human_skeleton", frames, rotations,
+//   auto client = jointlimits::client::Client::Connect({.address =
+//   "127.0.0.1:50051"}); if (!client.ok()) ... auto result =
+//   (*client)->Evaluate("human_skeleton", frames, rotations,
 //                                     {.clamp = true, .report_excess = true});
 #ifndef JOINTLIMITS_CLIENT_CLIENT_H_
 #define JOINTLIMITS_CLIENT_CLIENT_H_
@@ -157,11 +157,11 @@ class StreamSession {
 
  private:
   friend class Client;
-  StreamSession(std::unique_ptr<grpc::ClientContext> context,
-                std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch,
-                                                         v1::FrameResult>>
-                    stream,
-                size_t window);
+  StreamSession(
+      std::unique_ptr<grpc::ClientContext> context,
+      std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch, v1::FrameResult>>
+          stream,
+      size_t window);
   void ReadLoop();
   // Joins the reader and calls the stream's Finish once; returns the call's
   // status (with the session's own INTERNAL errors). Caller must not hold mu_.
@@ -171,7 +171,7 @@ class StreamSession {
   std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch, v1::FrameResult>>
       stream_;
   const size_t window_;
-  uint64_t next_seq_ = 1;  // sender only
+  uint64_t next_seq_ = 1;     // sender only
   bool send_closed_ = false;  // sender only
   std::thread reader_;
 
