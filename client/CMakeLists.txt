@@ -22,5 +22,5 @@ if(JOINTLIMITS_BUILD_TESTS)
     LABELS "client;integration;go"
     TIMEOUT 900
     ENVIRONMENT
-      "JOINTLIMITS_SERVER=$<TARGET_FILE:jointlimits-server>;JOINTLIMITS_SOURCE_DIR=${PROJECT_SOURCE_DIR};GOTOOLCHAIN=local;GOFLAGS=-mod=readonly -buildvcs=false")
+      "JOINTLIMITS_METRICS_LISTEN=off;JOINTLIMITS_SERVER=$<TARGET_FILE:jointlimits-server>;JOINTLIMITS_SOURCE_DIR=${PROJECT_SOURCE_DIR};GOTOOLCHAIN=local;GOFLAGS=-mod=readonly -buildvcs=false")
 endif()

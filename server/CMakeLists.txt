@@ -11,7 +11,10 @@ add_library(jointlimits_server_lib
   convert.cc
   file_id.cc
   flags.cc
+  grpc_metrics.cc
+  health_service.cc
   limit_sets_service.cc
+  metrics.cc
   names.cc
   poller.cc
   read_only_dir.cc
@@ -40,9 +43,15 @@ target_link_libraries(jointlimits_server_lib
     absl::time
     spdlog::spdlog
     CLI11::CLI11
+    jointlimits_health_proto
+    prometheus-cpp::core
+    prometheus-cpp::pull
   PRIVATE
     gRPC::grpc++_reflection
     OpenSSL::Crypto)
+
+target_compile_definitions(jointlimits_server_lib PRIVATE
+  JOINTLIMITS_VERSION="${PROJECT_VERSION}")
 
 add_executable(jointlimits-server main.cc)
 target_link_libraries(jointlimits-server PRIVATE jointlimits_server_lib)

@@ -1,5 +1,6 @@
 #include "server/batch_evaluator.h"
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 
@@ -18,11 +19,10 @@ float* Uninitialized(google::protobuf::RepeatedField<float>* field, size_t n) {
   return field->AddNAlreadyReserved(static_cast<int>(n));
 }
 
-}  // namespace
-
-absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
-                           const v1::FrameBatch& batch, v1::FrameResult* result,
-                           const ServerLimits& limits) {
+absl::Status Evaluate(const RegistrySnapshot& snapshot,
+                      const v1::FrameBatch& batch, v1::FrameResult* result,
+                      const ServerLimits& limits, Metrics* metrics,
+                      const LimitSetEntry** found) {
   result->Clear();
   result->set_seq(batch.seq());
   if (absl::Status s = CheckLimitSetName(batch.limit_set(), "limit_set");
@@ -30,6 +30,7 @@ absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
     return s;
   }
   const LimitSetEntry* entry = snapshot.Find(batch.limit_set());
+  *found = entry;
   if (entry == nullptr) {
     return absl::NotFoundError(absl::StrCat("limit_set: limit set \"",
                                             batch.limit_set(), "\" not found"));
@@ -73,10 +74,41 @@ absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
   in.rotations = batch.rotations().data();
   in.frame_count = static_cast<size_t>(frames);
   in.projection = *projection;
-  const uint32_t violating = quats == 0 ? 0 : set.Evaluate(in, out);
+  uint32_t violating = 0;
+  if (metrics == nullptr) {
+    if (quats != 0) violating = set.Evaluate(in, out);
+  } else {
+    BatchCounts counts;
+    if (quats != 0) {
+      const auto start = std::chrono::steady_clock::now();
+      violating = set.Evaluate(in, out);
+      counts.kernel_seconds = std::chrono::duration<double>(
+                                  std::chrono::steady_clock::now() - start)
+                                  .count();
+    }
+    counts.frames = frames;
+    counts.rotations = quats;
+    // Only a batch with a frame outside has status bytes to count.
+    if (violating != 0) counts.outside = CountOutside(out.status, quats);
+    metrics->RecordBatch(*entry, counts, out.status);
+  }
   result->set_limit_set_version(entry->version());
   result->set_violating_frames(violating);
   return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
+                           const v1::FrameBatch& batch, v1::FrameResult* result,
+                           const ServerLimits& limits, Metrics* metrics) {
+  const LimitSetEntry* entry = nullptr;
+  absl::Status status =
+      Evaluate(snapshot, batch, result, limits, metrics, &entry);
+  if (!status.ok() && metrics != nullptr) {
+    metrics->RecordBatchError(entry, static_cast<int>(status.code()));
+  }
+  return status;
 }
 
 void SetBatchError(uint64_t seq, const absl::Status& status,

@@ -6,6 +6,7 @@
 #include "absl/status/status.h"
 #include "jointlimits/v1/jointlimits.pb.h"
 #include "server/limits.h"
+#include "server/metrics.h"
 #include "server/registry.h"
 
 namespace jointlimits::server {
@@ -17,10 +18,13 @@ namespace jointlimits::server {
 /// cleared first; its buffers are reused, so once they have grown a batch
 /// allocates nothing. On error only seq is set and the status says why:
 /// INVALID_ARGUMENT (name, projection, frame_count above
-/// limits.max_frames_per_batch, rotations length) or NOT_FOUND.
+/// limits.max_frames_per_batch, rotations length) or NOT_FOUND. With
+/// `metrics`, the batch is counted (once, whatever its size) or its error
+/// is.
 absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
                            const v1::FrameBatch& batch, v1::FrameResult* result,
-                           const ServerLimits& limits = {});
+                           const ServerLimits& limits = {},
+                           Metrics* metrics = nullptr);
 
 /// Sets `result` to the rejection of batch `seq` with `status`.
 void SetBatchError(uint64_t seq, const absl::Status& status,

@@ -9,8 +9,13 @@ namespace jointlimits::server {
 ConstraintsService::ConstraintsService(const Registry* registry,
                                        const ServingState* state,
                                        const Authorizer* auth,
-                                       const ServerLimits& limits)
-    : registry_(registry), state_(state), auth_(auth), limits_(limits) {}
+                                       const ServerLimits& limits,
+                                       Metrics* metrics)
+    : registry_(registry),
+      state_(state),
+      auth_(auth),
+      limits_(limits),
+      metrics_(metrics) {}
 
 grpc::ServerUnaryReactor* ConstraintsService::Evaluate(
     grpc::CallbackServerContext* context, const v1::FrameBatch* request,
@@ -22,7 +27,8 @@ grpc::ServerUnaryReactor* ConstraintsService::Evaluate(
           : absl::UnavailableError(
                 "the server is starting (loading its store)");
   if (status.ok()) {
-    status = EvaluateBatch(*registry_->Current(), *request, response, limits_);
+    status = EvaluateBatch(*registry_->Current(), *request, response, limits_,
+                           metrics_);
   }
   LogCall(*context, kEvaluateMethod, request->limit_set(), status);
   reactor->Finish(ToGrpcStatus(status));
@@ -32,7 +38,7 @@ grpc::ServerUnaryReactor* ConstraintsService::Evaluate(
 grpc::ServerBidiReactor<v1::FrameBatch, v1::FrameResult>*
 ConstraintsService::Stream(grpc::CallbackServerContext* context) {
   return StreamReactor::Start(context, registry_, state_, &streams_, auth_,
-                              limits_);
+                              limits_, metrics_);
 }
 
 }  // namespace jointlimits::server

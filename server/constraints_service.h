@@ -9,6 +9,7 @@
 #include "jointlimits/v1/jointlimits.grpc.pb.h"
 #include "server/auth.h"
 #include "server/limits.h"
+#include "server/metrics.h"
 #include "server/registry.h"
 #include "server/serving_state.h"
 #include "server/stream_tracker.h"
@@ -21,10 +22,12 @@ namespace jointlimits::server {
 /// both methods need a token of scope `read` (or `admin`).
 class ConstraintsService final : public v1::Constraints::CallbackService {
  public:
-  /// All must outlive the service; `auth` may be null (no authentication).
+  /// All must outlive the service; `auth` may be null (no
+  /// authentication), `metrics` too (nothing counted).
   ConstraintsService(const Registry* registry, const ServingState* state,
                      const Authorizer* auth = nullptr,
-                     const ServerLimits& limits = {});
+                     const ServerLimits& limits = {},
+                     Metrics* metrics = nullptr);
 
   grpc::ServerUnaryReactor* Evaluate(grpc::CallbackServerContext* context,
                                      const v1::FrameBatch* request,
@@ -43,6 +46,7 @@ class ConstraintsService final : public v1::Constraints::CallbackService {
   const ServingState* state_;
   const Authorizer* auth_;
   const ServerLimits limits_;
+  Metrics* const metrics_;
   StreamTracker streams_;
 };
 

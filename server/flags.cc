@@ -123,6 +123,15 @@ std::optional<int> ParseFlags(int argc, char** argv, ServerFlags* flags) {
       ->envname("JOINTLIMITS_MAX_CONNECTION_AGE_S")
       ->check(CLI::Range(0, 1 << 20))
       ->capture_default_str();
+  app.add_option("--metrics-listen", flags->metrics_listen,
+                 "host:port to serve Prometheus metrics on (GET /metrics, "
+                 "plaintext HTTP; port 0: any free port), or off")
+      ->envname("JOINTLIMITS_METRICS_LISTEN")
+      ->capture_default_str();
+  app.add_flag("--metrics-per-joint", flags->metrics_per_joint,
+               "also count rotations outside their limit by joint (a joint "
+               "label: many more series)")
+      ->envname("JOINTLIMITS_METRICS_PER_JOINT");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -74,7 +74,20 @@ struct ServerFlags {
   /// it, streams included, run to their end, new calls go on a new connection,
   /// so clients re-resolve and spread over new replicas. 0: never.
   int max_connection_age_s = 1800;
+  /// `--metrics-listen`, JOINTLIMITS_METRICS_LISTEN: host:port of the
+  /// Prometheus endpoint (GET /metrics, plaintext HTTP; port 0 picks a free
+  /// one and the log says which); `off` serves none and counts nothing.
+  std::string metrics_listen = "127.0.0.1:9464";
+  /// `--metrics-per-joint`, JOINTLIMITS_METRICS_PER_JOINT: also count the
+  /// rotations outside by joint (a `joint` label: up to 256 series per set
+  /// and kind).
+  bool metrics_per_joint = false;
 };
+
+/// True when `metrics_listen` turns the metrics off.
+inline bool MetricsOff(const std::string& metrics_listen) {
+  return metrics_listen == "off" || metrics_listen.empty();
+}
 
 /// Parses argv (and the environment) into `flags`. Returns an exit code when
 /// the process should exit now (0 after --help or --version, 2 on a bad flag,

@@ -28,8 +28,12 @@ void Finish(grpc::CallbackServerContext* context,
 
 LimitSetsService::LimitSetsService(Catalog* catalog, SerialExecutor* writer,
                                    const ServingState* state,
-                                   const Authorizer* auth)
-    : catalog_(catalog), writer_(writer), state_(state), auth_(auth) {}
+                                   const Authorizer* auth, Metrics* metrics)
+    : catalog_(catalog),
+      writer_(writer),
+      state_(state),
+      auth_(auth),
+      metrics_(metrics) {}
 
 absl::StatusOr<std::string> LimitSetsService::WriterName(
     const grpc::CallbackServerContext& context,
@@ -62,18 +66,21 @@ grpc::ServerUnaryReactor* LimitSetsService::PutLimitSet(
     return reactor;
   }
   // The request and response stay valid until Finish.
-  writer_->Submit(
-      [this, context, reactor, request, response, who = *std::move(principal)] {
-        absl::StatusOr<v1::LimitSet> stored =
-            catalog_->Put(request->limit_set(), request->expected_version());
-        if (stored.ok()) {
-          *response = *std::move(stored);
-          LogWrite(*context, kPutLimitSetMethod, response->name(),
-                   response->version(), who);
-        }
-        Finish(context, reactor, kPutLimitSetMethod,
-               request->limit_set().name(), stored.status());
-      });
+  writer_->Submit([this, context, reactor, request, response,
+                   who = *std::move(principal)] {
+    absl::StatusOr<v1::LimitSet> stored =
+        catalog_->Put(request->limit_set(), request->expected_version());
+    if (metrics_ != nullptr) {
+      metrics_->RecordWrite("put", static_cast<int>(stored.status().code()));
+    }
+    if (stored.ok()) {
+      *response = *std::move(stored);
+      LogWrite(*context, kPutLimitSetMethod, response->name(),
+               response->version(), who);
+    }
+    Finish(context, reactor, kPutLimitSetMethod, request->limit_set().name(),
+           stored.status());
+  });
   return reactor;
 }
 
@@ -141,6 +148,10 @@ grpc::ServerUnaryReactor* LimitSetsService::DeleteLimitSet(
                    who = *std::move(principal)] {
     absl::StatusOr<uint64_t> deleted =
         catalog_->Delete(request->name(), request->expected_version());
+    if (metrics_ != nullptr) {
+      metrics_->RecordWrite("delete",
+                            static_cast<int>(deleted.status().code()));
+    }
     if (deleted.ok()) {
       response->set_deleted_version(*deleted);
       LogWrite(*context, kDeleteLimitSetMethod, request->name(), *deleted, who);

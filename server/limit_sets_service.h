@@ -6,6 +6,7 @@
 #include "jointlimits/v1/jointlimits.grpc.pb.h"
 #include "server/auth.h"
 #include "server/catalog.h"
+#include "server/metrics.h"
 #include "server/serial_executor.h"
 #include "server/serving_state.h"
 
@@ -17,9 +18,11 @@ namespace jointlimits::server {
 /// Delete one of scope `admin`.
 class LimitSetsService final : public v1::LimitSets::CallbackService {
  public:
-  /// All must outlive the service; `auth` may be null (no authentication).
+  /// All must outlive the service; `auth` may be null (no
+  /// authentication), `metrics` too (writes not counted).
   LimitSetsService(Catalog* catalog, SerialExecutor* writer,
-                   const ServingState* state, const Authorizer* auth = nullptr);
+                   const ServingState* state, const Authorizer* auth = nullptr,
+                   Metrics* metrics = nullptr);
 
   grpc::ServerUnaryReactor* PutLimitSet(grpc::CallbackServerContext* context,
                                         const v1::PutLimitSetRequest* request,
@@ -47,6 +50,7 @@ class LimitSetsService final : public v1::LimitSets::CallbackService {
   SerialExecutor* writer_;
   const ServingState* state_;
   const Authorizer* auth_;
+  Metrics* metrics_;
 };
 
 }  // namespace jointlimits::server

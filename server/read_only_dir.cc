@@ -40,23 +40,26 @@ ReadOnlyDir::ReadOnlyDir(std::string dir, Registry* registry,
 
 absl::Status ReadOnlyDir::Load() {
   absl::MutexLock lock(&mu_);
-  size_t changes = 0;
-  if (!PollLocked(&changes)) {
+  size_t changes = 0, rejected = 0;
+  if (!PollLocked(&changes, &rejected)) {
     return absl::FailedPreconditionError(
         absl::StrCat("cannot list the read-only directory ", dir_));
   }
   return absl::OkStatus();
 }
 
-size_t ReadOnlyDir::Poll() {
+ReadOnlyDir::PollResult ReadOnlyDir::PollFiles() {
   absl::MutexLock lock(&mu_);
-  size_t changes = 0;
-  PollLocked(&changes);
-  return changes;
+  PollResult result;
+  size_t rejected = 0;
+  const bool listed = PollLocked(&result.changes, &rejected);
+  result.ok = listed && rejected == 0;
+  return result;
 }
 
-bool ReadOnlyDir::PollLocked(size_t* changes) {
+bool ReadOnlyDir::PollLocked(size_t* changes, size_t* rejected) {
   *changes = 0;
+  *rejected = 0;
   std::vector<std::string> file_names;
   std::error_code ec;
   for (fs::directory_iterator it(dir_, ec), end; !ec && it != end;
@@ -136,6 +139,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
       spdlog::error("read-only: skipping invalid limit-set file {}: {}; {}",
                     LogPath(path), LogText(set.status().message()),
                     StillServing(served));
+      ++*rejected;
       keep();
       continue;
     }
@@ -160,6 +164,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
           "above the version served; a file with a version must raise it on "
           "every change; {}",
           LogPath(path), file_version, StillServing(served));
+      ++*rejected;
       keep();
       continue;
     }
@@ -170,6 +175,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes) {
       spdlog::error("read-only: skipping invalid limit-set file {}: {}; {}",
                     LogPath(path), LogText(entry.status().message()),
                     StillServing(served));
+      ++*rejected;
       keep();
       continue;
     }

@@ -43,13 +43,21 @@ class ReadOnlyDir {
   absl::Status Load();
   /// Reloads what changed; returns how many sets were added, replaced or
   /// removed.
-  size_t Poll();
+  size_t Poll() { return PollFiles().changes; }
+  struct PollResult {
+    size_t changes = 0;
+    /// False when the directory could not be listed or a changed file could
+    /// not be taken (unreadable, invalid, version not raised).
+    bool ok = true;
+  };
+  PollResult PollFiles();
 
   const std::string& dir() const { return dir_; }
 
  private:
   /// Poll's work; false when the directory could not be listed.
-  bool PollLocked(size_t* changes) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  bool PollLocked(size_t* changes, size_t* rejected)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const std::string dir_;
   Registry* const registry_;

@@ -16,12 +16,21 @@
 
 namespace jointlimits::server {
 
-/// One version of one limit set, immutable once published.
+struct EntryMetrics;  // server/metrics.h
+
+/// One version of one limit set, immutable once published (but for the
+/// handle on its metric counters, set once on its first batch).
 struct LimitSetEntry {
   /// What Evaluate runs.
   std::shared_ptr<const CompiledLimitSet> compiled;
   /// The set as stored and served by Get/List: name and version set.
   v1::LimitSet proto;
+  /// Its counters, made by Metrics (server/metrics.h) on the first batch
+  /// evaluated against it, so that later batches find them with one atomic
+  /// load; null before, and when metrics are off.
+  mutable std::atomic<const EntryMetrics*> metrics{nullptr};
+  /// Owns *metrics (written once, under Metrics' lock, before `metrics`).
+  mutable std::shared_ptr<const void> metrics_owner;
 
   const std::string& name() const { return proto.name(); }
   uint64_t version() const { return proto.version(); }

@@ -9,17 +9,21 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
-#include "grpcpp/health_check_service_interface.h"
 #include "server/auth.h"
 #include "server/catalog.h"
 #include "server/constraints_service.h"
+#include "server/grpc_metrics.h"
+#include "server/health_service.h"
 #include "server/limit_sets_service.h"
 #include "server/log_format.h"
+#include "server/metrics.h"
 #include "server/poller.h"
 #include "server/read_only_dir.h"
 #include "server/registry.h"
@@ -35,6 +39,14 @@ namespace {
 
 constexpr const char* kServiceNames[] = {"jointlimits.v1.LimitSets",
                                          "jointlimits.v1.Constraints"};
+/// Every service served, for the gRPC metrics' labels.
+constexpr const char* kServedServices[] = {
+    "jointlimits.v1.LimitSets", "jointlimits.v1.Constraints",
+    "grpc.health.v1.Health", "grpc.reflection.v1alpha.ServerReflection"};
+
+#ifndef JOINTLIMITS_VERSION
+#define JOINTLIMITS_VERSION "unknown"
+#endif
 
 sigset_t StopSignals() {
   sigset_t set;
@@ -52,13 +64,15 @@ int WaitForStopSignal() {
   return signal;
 }
 
-void SetHealth(grpc::Server* server, bool serving) {
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  if (health == nullptr) return;
-  for (const char* name : kServiceNames) {
-    health->SetServingStatus(name, serving);
-  }
-  health->SetServingStatus(serving);  // "" and every name above
+/// gRPC metrics on `builder`'s server, when metrics are on.
+void AddMetricsInterceptor(const GrpcMetrics* metrics,
+                           grpc::ServerBuilder* builder) {
+  if (metrics == nullptr) return;
+  std::vector<
+      std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+      factories;
+  factories.push_back(metrics->InterceptorFactory());
+  builder->experimental().SetInterceptorCreators(std::move(factories));
 }
 
 }  // namespace
@@ -111,7 +125,41 @@ int RunServer(const ServerFlags& flags) {
                                     : "read the limit sets and evaluate");
   }
 
+  // The metrics endpoint first: a port in use fails the start before the
+  // gRPC port is taken.
   Registry registry;
+  const ConstraintsService* stream_source = nullptr;
+  std::unique_ptr<Metrics> metrics;
+  std::unique_ptr<GrpcMetrics> grpc_metrics;
+  std::unique_ptr<MetricsEndpoint> metrics_endpoint;
+  if (!MetricsOff(flags.metrics_listen)) {
+    Metrics::Options options;
+    options.max_set_labels = flags.limits.max_limit_sets;
+    options.per_joint = flags.metrics_per_joint;
+    options.version = JOINTLIMITS_VERSION;
+    metrics = std::make_unique<Metrics>(options, &registry, [&stream_source] {
+      return stream_source == nullptr ? 0 : stream_source->active_streams();
+    });
+    grpc_metrics = std::make_unique<GrpcMetrics>(
+        metrics->registry().get(),
+        std::vector<std::string>(std::begin(kServedServices),
+                                 std::end(kServedServices)));
+    absl::StatusOr<std::unique_ptr<MetricsEndpoint>> endpoint =
+        MetricsEndpoint::Start(flags.metrics_listen, *metrics);
+    if (!endpoint.ok()) {
+      spdlog::critical("{}", endpoint.status().message());
+      return 1;
+    }
+    metrics_endpoint = *std::move(endpoint);
+    spdlog::info(
+        "metrics: Prometheus text format on http://{}/metrics (port {}), "
+        "plaintext HTTP without authentication{}",
+        flags.metrics_listen, metrics_endpoint->port(),
+        flags.metrics_per_joint ? ", per joint" : "");
+  } else {
+    spdlog::info("metrics: off (--metrics-listen off)");
+  }
+
   std::unique_ptr<Store> store;
   std::unique_ptr<ReadOnlyDir> read_only;
   if (flags.read_only_dir.empty()) {
@@ -128,10 +176,23 @@ int RunServer(const ServerFlags& flags) {
   ServingState state;
   Catalog catalog(store.get(), &registry, flags.limits, flags.read_only_dir);
   SerialExecutor writer;  // outlives the server: Put/Delete finish on it
-  LimitSetsService limit_sets(&catalog, &writer, &state, auth.get());
-  ConstraintsService constraints(&registry, &state, auth.get(), flags.limits);
+  LimitSetsService limit_sets(&catalog, &writer, &state, auth.get(),
+                              metrics.get());
+  ConstraintsService constraints(&registry, &state, auth.get(), flags.limits,
+                                 metrics.get());
+  stream_source = &constraints;
+  // The endpoint's threads read `constraints` at every scrape: stop them
+  // before it goes, on every way out.
+  absl::Cleanup stop_metrics = [&metrics_endpoint] {
+    metrics_endpoint.reset();
+  };
+  // NOT_SERVING from the first moment the port is open until the sets are
+  // loaded (our own health service: gRPC's default one starts SERVING).
+  HealthState health(std::vector<std::string>(std::begin(kServiceNames),
+                                              std::end(kServiceNames)));
+  HealthService health_service(&health);
+  HealthService health_only_service(&health);
 
-  grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
@@ -146,6 +207,8 @@ int RunServer(const ServerFlags& flags) {
   builder.SetMaxSendMessageSize(max_response);
   builder.RegisterService(&limit_sets);
   builder.RegisterService(&constraints);
+  builder.RegisterService(&health_service);
+  AddMetricsInterceptor(grpc_metrics.get(), &builder);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
     spdlog::critical("cannot listen on {}", flags.listen);
@@ -162,6 +225,8 @@ int RunServer(const ServerFlags& flags) {
     health_builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
     SetKeepalivePolicy(flags, &health_builder);
     health_builder.SetMaxReceiveMessageSize(64 << 10);
+    health_builder.RegisterService(&health_only_service);
+    AddMetricsInterceptor(grpc_metrics.get(), &health_builder);
     health_server = health_builder.BuildAndStart();
     if (health_server == nullptr || health_port == 0) {
       spdlog::critical("cannot listen on {} (--health-listen)",
@@ -170,22 +235,15 @@ int RunServer(const ServerFlags& flags) {
       server->Wait();
       return 1;
     }
-    SetHealth(health_server.get(), false);
     spdlog::info("health only, plaintext, on {} (port {})", flags.health_listen,
                  health_port);
   }
-  auto set_health = [&](bool serving) {
-    SetHealth(server.get(), serving);
-    if (health_server != nullptr) SetHealth(health_server.get(), serving);
-  };
   // Both servers shut down at once (Shutdown blocks until the deadline
-  // while calls, such as health Watch calls, are open).
+  // while calls are open; health Watch calls end at health.Shutdown()).
   auto stop = [&](std::chrono::system_clock::time_point deadline) {
+    health.Shutdown();
     std::thread health_stop;
     if (health_server != nullptr) {
-      if (auto* health = health_server->GetHealthCheckService()) {
-        health->Shutdown();
-      }
       health_stop = std::thread([&] { health_server->Shutdown(deadline); });
     }
     server->Shutdown(deadline);
@@ -193,7 +251,6 @@ int RunServer(const ServerFlags& flags) {
     if (health_stop.joinable()) health_stop.join();
     if (health_server != nullptr) health_server->Wait();
   };
-  set_health(false);
   spdlog::info("listening on {} (port {}), {}, {}", flags.listen, port,
                credentials->description,
                read_only ? absl::StrCat("read-only ", flags.read_only_dir)
@@ -217,21 +274,26 @@ int RunServer(const ServerFlags& flags) {
     if (!flags.seed_dir.empty()) {
       spdlog::info("read-only: --seed-dir {} is not used", flags.seed_dir);
     }
-    dir_poller = std::make_unique<Poller>(interval,
-                                          [d = read_only.get()] { d->Poll(); });
+    dir_poller = std::make_unique<Poller>(
+        interval, [d = read_only.get(), m = metrics.get()] {
+          const ReadOnlyDir::PollResult polled = d->PollFiles();
+          if (m != nullptr && (polled.changes > 0 || !polled.ok)) {
+            m->RecordReload(polled.ok);
+          }
+        });
   }
   state.set_phase(ServingState::Phase::kServing);
-  set_health(true);
+  // Logged first: a client that sees SERVING finds the line in the log.
   spdlog::info("serving {} limit sets{}", registry.Current()->sets.size(),
                read_only ? " (read-only: Put and Delete are refused)" : "");
+  health.SetServing(true);
 
   const int signal = WaitForStopSignal();
   spdlog::info("received {}: draining ({} open streams)", strsignal(signal),
                constraints.active_streams());
   state.set_phase(ServingState::Phase::kDraining);
-  set_health(false);
-  // Permanently NOT_SERVING, which also lets Watch calls end.
-  if (auto* health = server->GetHealthCheckService()) health->Shutdown();
+  // Permanently NOT_SERVING, which also ends every Watch call.
+  health.Shutdown();
   constraints.DrainStreams();
   const auto deadline = std::chrono::system_clock::now() +
                         std::chrono::milliseconds(static_cast<int64_t>(

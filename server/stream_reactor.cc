@@ -24,14 +24,12 @@ bool IsHuge(const v1::FrameResult& r) {
 
 }  // namespace
 
-StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
-                                    const Registry* registry,
-                                    const ServingState* state,
-                                    StreamTracker* tracker,
-                                    const Authorizer* auth,
-                                    const ServerLimits& limits) {
+StreamReactor* StreamReactor::Start(
+    grpc::CallbackServerContext* context, const Registry* registry,
+    const ServingState* state, StreamTracker* tracker, const Authorizer* auth,
+    const ServerLimits& limits, Metrics* metrics) {
   std::shared_ptr<StreamReactor> stream(
-      new StreamReactor(context, registry, tracker, auth, limits));
+      new StreamReactor(context, registry, tracker, auth, limits, metrics));
   stream->self_ = stream;
   std::optional<grpc::Status> finish;
   PendingOps ops;
@@ -80,11 +78,13 @@ StreamReactor* StreamReactor::Start(grpc::CallbackServerContext* context,
 
 StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
                              const Registry* registry, StreamTracker* tracker,
-                             const Authorizer* auth, const ServerLimits& limits)
+                             const Authorizer* auth, const ServerLimits& limits,
+                             Metrics* metrics)
     : peer_(context->peer()),
       tracker_(tracker),
       auth_(auth),
       limits_(limits),
+      metrics_(metrics),
       cache_(registry) {
   std::lock_guard<std::mutex> lock(mu_);
   for (size_t i = 0; i < kPipelineDepth; ++i) {
@@ -145,7 +145,7 @@ void StreamReactor::OnReadDone(bool ok) {
   // One snapshot for the whole batch: it is evaluated against one version.
   PendingOps ops;
   const absl::Status status =
-      EvaluateBatch(cache_.Get(), request_, result.get(), limits_);
+      EvaluateBatch(cache_.Get(), request_, result.get(), limits_, metrics_);
   if (!status.ok()) {
     SetBatchError(request_.seq(), status, result.get());
     LogRejectedBatch(peer_, request_.limit_set(), request_.seq(), status);

@@ -17,6 +17,7 @@
 #include "jointlimits/v1/jointlimits.pb.h"
 #include "server/auth.h"
 #include "server/limits.h"
+#include "server/metrics.h"
 #include "server/registry.h"
 #include "server/serving_state.h"
 #include "server/stream_tracker.h"
@@ -45,12 +46,14 @@ class StreamReactor final
   static constexpr size_t kPipelineDepth = 4;
 
   /// Creates the reactor for a new call; it owns itself until OnDone.
-  /// `auth` may be null (no authentication); all must outlive the call.
+  /// `auth` may be null (no authentication), `metrics` too (nothing
+  /// counted); all must outlive the call.
   static StreamReactor* Start(grpc::CallbackServerContext* context,
                               const Registry* registry,
                               const ServingState* state, StreamTracker* tracker,
                               const Authorizer* auth,
-                              const ServerLimits& limits);
+                              const ServerLimits& limits,
+                              Metrics* metrics = nullptr);
 
   /// Ends the stream once the batches already read are answered.
   void Drain();
@@ -63,7 +66,7 @@ class StreamReactor final
  private:
   StreamReactor(grpc::CallbackServerContext* context, const Registry* registry,
                 StreamTracker* tracker, const Authorizer* auth,
-                const ServerLimits& limits);
+                const ServerLimits& limits, Metrics* metrics);
 
   /// OK, or why the call's token is no longer good (only rechecked when the
   /// token file changed since the last check).
@@ -91,6 +94,7 @@ class StreamReactor final
   StreamTracker* const tracker_;
   const Authorizer* const auth_;
   const ServerLimits limits_;
+  Metrics* const metrics_;
   /// Keeps the reactor alive until OnDone.
   std::shared_ptr<StreamReactor> self_;
 

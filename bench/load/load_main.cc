@@ -8,8 +8,11 @@
 // when it started the server itself. `--json` prints one JSON object per
 // line, one per (scenario, server, repeat); a summary goes to stderr.
 //
-// It can start the servers itself (`--spawn [LABEL=]PATH`, repeatable:
-// jointlimits-server and jointlimits-null-server take the same flags) on a
+// It can start the servers itself (`--spawn '[LABEL=]PATH [FLAG...]'`,
+// repeatable: jointlimits-server and jointlimits-null-server take the same
+// flags; words after PATH are more flags for that server, e.g.
+// `--metrics-listen 127.0.0.1:0`, and without one the server gets
+// `--metrics-listen off`) on a
 // free loopback port with a temporary data directory, the server pinned to
 // one core (--server-cpu, default 1) and the generator to another
 // (--client-cpu, default 0). With several servers, each scenario runs on
@@ -244,8 +247,11 @@ double SelfCpuSeconds() {
 
 class SpawnedServer {
  public:
-  SpawnedServer(std::string label, std::string path)
-      : label_(std::move(label)), path_(std::move(path)) {}
+  SpawnedServer(std::string label, std::string path,
+                std::vector<std::string> extra_args = {})
+      : label_(std::move(label)),
+        path_(std::move(path)),
+        extra_args_(std::move(extra_args)) {}
   ~SpawnedServer() { Stop(); }
 
   /// Starts the server on a free loopback port, pinned to `cpu` (< 0: not
@@ -263,6 +269,12 @@ class SpawnedServer {
     std::vector<std::string> args = {path_,        "--listen", address_,
                                      "--data-dir", data,       "--log-level",
                                      log_level};
+    // Never the default metrics port: other servers on this machine use it.
+    if (std::find(extra_args_.begin(), extra_args_.end(), "--metrics-listen") ==
+        extra_args_.end()) {
+      args.insert(args.end(), {"--metrics-listen", "off"});
+    }
+    args.insert(args.end(), extra_args_.begin(), extra_args_.end());
     pid_ = fork();
     if (pid_ < 0) return false;
     if (pid_ == 0) {
@@ -356,6 +368,7 @@ class SpawnedServer {
   }
 
   std::string label_, path_, dir_, address_, log_;
+  std::vector<std::string> extra_args_;
   int port_ = 0;
   pid_t pid_ = -1;
   double total_cpu_ = 0.0;
@@ -1214,7 +1227,14 @@ int Main(int argc, char** argv) {
                         std::string::npos
                     ? "null"
                     : "real");
-      spawned.push_back(std::make_unique<SpawnedServer>(label, path));
+      std::vector<std::string> words;
+      std::istringstream split(path);
+      for (std::string w; split >> w;) words.push_back(w);
+      if (words.empty()) throw std::runtime_error("--spawn: no path");
+      path = words.front();
+      words.erase(words.begin());
+      spawned.push_back(
+          std::make_unique<SpawnedServer>(label, path, std::move(words)));
       if (!spawned.back()->Start(o.server_cpu, o.server_log_level)) {
         throw std::runtime_error("cannot start " + path);
       }

@@ -252,6 +252,7 @@ int main(int argc, char** argv) {
   app.add_option("--data-dir", ignored, "ignored");
   app.add_option("--seed-dir", ignored, "ignored");
   app.add_option("--log-level", ignored, "ignored");
+  app.add_option("--metrics-listen", ignored, "ignored");
   CLI11_PARSE(app, argc, argv);
 
   jointlimits::load::NullConstraints constraints;

@@ -1,39 +1,7 @@
 # The C++ client: the library jointlimits_client (jointlimits::client::Client)
 # and the CLI `jointlimits`.
 
-# grpc.health.v1 client stubs. Debian ships no health.proto and no generated
-# C++ health stub, so the two messages and the service are written out in
-# proto/grpc/health/v1/health.proto (the standard protocol's wire names).
-set(_jl_client_proto_dir ${CMAKE_CURRENT_SOURCE_DIR}/proto)
-set(_jl_client_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
-if(TARGET protobuf::protoc)
-  set(_jl_client_protoc $<TARGET_FILE:protobuf::protoc>)
-else()
-  set(_jl_client_protoc ${Protobuf_PROTOC_EXECUTABLE})
-endif()
-set(_jl_health_outs
-  ${_jl_client_gen_dir}/grpc/health/v1/health.pb.cc
-  ${_jl_client_gen_dir}/grpc/health/v1/health.pb.h
-  ${_jl_client_gen_dir}/grpc/health/v1/health.grpc.pb.cc
-  ${_jl_client_gen_dir}/grpc/health/v1/health.grpc.pb.h)
-add_custom_command(
-  OUTPUT ${_jl_health_outs}
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${_jl_client_gen_dir}
-  COMMAND ${_jl_client_protoc}
-    -I ${_jl_client_proto_dir}
-    --cpp_out=${_jl_client_gen_dir}
-    --grpc_out=${_jl_client_gen_dir}
-    --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>
-    ${_jl_client_proto_dir}/grpc/health/v1/health.proto
-  DEPENDS ${_jl_client_proto_dir}/grpc/health/v1/health.proto
-  COMMENT "protoc: generating the grpc.health.v1 client stubs"
-  VERBATIM)
-add_library(jointlimits_health_proto STATIC ${_jl_health_outs})
-target_include_directories(jointlimits_health_proto PUBLIC ${_jl_client_gen_dir})
-target_link_libraries(jointlimits_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
-target_compile_options(jointlimits_health_proto PRIVATE -w)
-set_target_properties(jointlimits_health_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
-
+# grpc.health.v1: jointlimits_health_proto (proto/CMakeLists.txt).
 add_library(jointlimits_client src/client.cc)
 add_library(jointlimits::client ALIAS jointlimits_client)
 target_include_directories(jointlimits_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

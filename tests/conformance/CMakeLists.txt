@@ -22,14 +22,14 @@ gtest_discover_tests(jointlimits_vector_tests DISCOVERY_MODE PRE_TEST
 add_test(NAME conformance.vectors_up_to_date
   COMMAND ${_jl_py} ${PROJECT_SOURCE_DIR}/tests/reference/make_vectors.py --check)
 set_tests_properties(conformance.vectors_up_to_date PROPERTIES
-  LABELS "conformance" TIMEOUT 600 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  LABELS "conformance" TIMEOUT 600 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;JOINTLIMITS_METRICS_LISTEN=off")
 
 # The reference's own hand-computed checks.
 add_test(NAME conformance.reference_selftest
   COMMAND ${_jl_py} -m pytest -q -p no:cacheprovider
           ${PROJECT_SOURCE_DIR}/tests/reference/test_jlref.py)
 set_tests_properties(conformance.reference_selftest PROPERTIES
-  LABELS "conformance" TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  LABELS "conformance" TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;JOINTLIMITS_METRICS_LISTEN=off")
 
 # The Python client: `pip install ./client/python` into a venv in the build
 # dir, then its pytest suite against a real server (every vector, CRUD and

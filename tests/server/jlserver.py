@@ -15,6 +15,7 @@ Environment (set by ctest, see CMakeLists.txt):
 import atexit
 import math
 import os
+import re
 import shutil
 import signal
 import socket
@@ -22,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.request
 from pathlib import Path
 
 # A Python channel with no call in progress reads its socket only on the
@@ -148,10 +150,14 @@ class ServerProcess:
     """A jointlimits-server child process on a free loopback port."""
 
     def __init__(self, data_dir, seed_dir=None, args=(), env=None,
-                 log_path=None, use_flags=True, credentials=None, token=None):
+                 log_path=None, use_flags=True, credentials=None, token=None,
+                 metrics=False):
         """credentials: channel credentials for a TLS server (its own channel
         and the health checks use them); token: a bearer token its own
-        channel sends."""
+        channel sends; metrics: serve Prometheus metrics on a free port
+        (metrics_port() says which) instead of none (many servers run at
+        once on this machine: the default port would collide)."""
+        self.metrics = metrics
         self.credentials = credentials
         self.token = token
         self.data_dir = Path(data_dir)
@@ -172,7 +178,8 @@ class ServerProcess:
         cmd = [SERVER_BIN]
         if self.use_flags:
             cmd += ["--listen", self.address, "--data-dir", str(self.data_dir),
-                    "--log-level", "debug"]
+                    "--log-level", "debug", "--metrics-listen",
+                    "127.0.0.1:0" if self.metrics else "off"]
             if self.seed_dir is not None:
                 cmd += ["--seed-dir", str(self.seed_dir)]
         return cmd + self.args
@@ -184,6 +191,8 @@ class ServerProcess:
             env = dict(os.environ if self.env is None else self.env)
             if not self.use_flags:
                 env.setdefault("JOINTLIMITS_LISTEN", self.address)
+                env.setdefault("JOINTLIMITS_METRICS_LISTEN",
+                               "127.0.0.1:0" if self.metrics else "off")
                 self.address = env["JOINTLIMITS_LISTEN"]
             with open(self.log_path, "ab") as log:
                 self._log_offset = log.tell()
@@ -199,6 +208,19 @@ class ServerProcess:
                 f"server did not become SERVING (exit {self.proc.poll()}):\n"
                 + self.log())
         raise RuntimeError("no free port found\n" + self.log())
+
+    def metrics_port(self):
+        """The port of the metrics endpoint, from the log since the last
+        start (metrics=True)."""
+        m = re.search(r"metrics: .* \(port (\d+)\)", self.started_log())
+        assert m, "no metrics port in the log:\n" + self.started_log()
+        return int(m.group(1))
+
+    def metrics_text(self, timeout=5.0):
+        """GET /metrics: the Prometheus text exposition."""
+        url = f"http://127.0.0.1:{self.metrics_port()}/metrics"
+        with urllib.request.urlopen(url, timeout=timeout) as r:
+            return r.read().decode()
 
     def health_status(self, service="", timeout=2.0):
         """The health status on a fresh channel (no reconnect backoff), or

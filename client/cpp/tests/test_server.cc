@@ -119,8 +119,11 @@ absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
     const int port = FreePort();
     if (port == 0) return absl::InternalError("no free loopback port");
     server->address_ = absl::StrCat("127.0.0.1:", port);
-    std::vector<std::string> argv = {ServerBin(), "--listen", server->address_,
-                                     "--data-dir", server->data_dir_};
+    // No metrics port: the default one would collide with other servers.
+    std::vector<std::string> argv = {
+        ServerBin(),  "--listen",        server->address_,
+        "--data-dir", server->data_dir_, "--metrics-listen",
+        "off"};
     if (seed_examples) {
       argv.push_back("--seed-dir");
       argv.push_back(SourceDir() + "/examples");

@@ -72,7 +72,9 @@ func launch(bin, dir string, seed bool) (*testServer, error) {
 			log:  filepath.Join(dir, fmt.Sprintf("server-%d.log", attempt)),
 			done: make(chan struct{}),
 		}
-		args := []string{"--listen", s.Addr, "--data-dir", filepath.Join(dir, "data")}
+		// No metrics port: the default one would collide with other servers.
+		args := []string{"--listen", s.Addr, "--data-dir", filepath.Join(dir, "data"),
+			"--metrics-listen", "off"}
 		if seed {
 			args = append(args, "--seed-dir", filepath.Join(sourceDir(), "examples"))
 		}

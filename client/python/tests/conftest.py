@@ -42,7 +42,9 @@ class Server:
             self.addr = f"127.0.0.1:{_free_port()}"
             with open(self.log_path, "ab") as log:
                 self.proc = subprocess.Popen(
-                    [SERVER, "--listen", self.addr, "--data-dir", str(self.data_dir)],
+                    # No metrics port: the default would collide.
+                    [SERVER, "--listen", self.addr, "--data-dir", str(self.data_dir),
+                     "--metrics-listen", "off"],
                     stdout=log, stderr=subprocess.STDOUT)
             if self._wait_ready(timeout):
                 return self
