@@ -84,7 +84,11 @@ COPY examples/*.json /usr/share/jointlimits/examples/
 # port is decided where it is published (-p 127.0.0.1:..., a Service). For
 # TLS give JOINTLIMITS_TLS_CERT and JOINTLIMITS_TLS_KEY and set
 # JOINTLIMITS_PLAINTEXT= (empty: --plaintext and --tls-cert exclude each other).
+# JOINTLIMITS_METRICS_LISTEN: Prometheus scrapes the pod's address, so the
+# metrics listen on every interface of the container (plaintext HTTP, no
+# authentication: expose the port only to the scraper); `off` for none.
 ENV JOINTLIMITS_LISTEN=0.0.0.0:50051 \
+    JOINTLIMITS_METRICS_LISTEN=0.0.0.0:9464 \
     JOINTLIMITS_PLAINTEXT=true \
     JOINTLIMITS_DATA_DIR=/var/lib/jointlimits \
     JOINTLIMITS_SEED_DIR=/usr/share/jointlimits/examples \
@@ -92,7 +96,7 @@ ENV JOINTLIMITS_LISTEN=0.0.0.0:50051 \
 USER 10001:10001
 WORKDIR /var/lib/jointlimits
 VOLUME ["/var/lib/jointlimits"]
-EXPOSE 50051
+EXPOSE 50051 9464
 HEALTHCHECK --interval=10s --timeout=5s --start-period=10s --retries=3 \
   CMD ["/usr/local/bin/jointlimits-healthcheck"]
 # The server drains on SIGTERM (health NOT_SERVING, in-flight batches finish).

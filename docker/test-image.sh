@@ -133,8 +133,12 @@ cli() {
 }
 image_cli() { eng exec "$current" jointlimits --addr "$addr" --timeout 10 "$@" </dev/null; }
 
-port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+port=$(free_port)
 addr=127.0.0.1:$port
+# The containers share the host's network: the image's metrics default
+# (0.0.0.0:9464) would collide with other servers on this machine.
+metrics_addr=127.0.0.1:$(free_port)
 
 wait_healthy() {
   local c=$1 deadline=$((SECONDS + 90)) state
@@ -158,7 +162,8 @@ start_container() {
   containers+=("$name")
   current=$name
   eng run -d --name "$name" --network host \
-    -e JOINTLIMITS_LISTEN="$addr" -v "$volume:/var/lib/jointlimits" "$image" >/dev/null \
+    -e JOINTLIMITS_LISTEN="$addr" -e JOINTLIMITS_METRICS_LISTEN="$metrics_addr" \
+    -v "$volume:/var/lib/jointlimits" "$image" >/dev/null \
     || fail "run $name"
   wait_healthy "$name"
   pass "container $name healthy on $addr"
@@ -172,7 +177,9 @@ eng run -d --name "$current" --network none "$image" >/dev/null || fail "run $cu
 wait_healthy "$current"
 out=$(eng exec "$current" jointlimits --addr 127.0.0.1:50051 list) || fail "image CLI list on the defaults"
 [[ $out == *human_skeleton* ]] || fail "the defaults do not serve the seeded examples: $out"
-pass "image defaults: healthy on 0.0.0.0:50051 (plaintext), the examples seeded into /var/lib/jointlimits"
+eng logs "$current" 2>&1 | grep -q 'metrics: Prometheus text format on http://0.0.0.0:9464/metrics' \
+  || fail "the defaults do not serve metrics on 0.0.0.0:9464: $(eng logs "$current" 2>&1 | tail -5)"
+pass "image defaults: healthy on 0.0.0.0:50051 (plaintext), metrics on 0.0.0.0:9464, the examples seeded into /var/lib/jointlimits"
 eng rm -f -v "$current" >/dev/null
 current=""
 
@@ -189,6 +196,15 @@ pass "the server is PID 1 and not root ($(echo "$uids" | head -1 | tr -s '\t ' '
 
 "$venv/bin/python" docker/image_smoke.py "$addr" write || fail "python client (write)"
 pass "python client: seed listed, put with versions and CAS, evaluate, clamp, stream"
+
+metrics=$(python3 -c 'import sys, urllib.request; print(urllib.request.urlopen(sys.argv[1], timeout=10).read().decode())' \
+  "http://$metrics_addr/metrics") || fail "GET http://$metrics_addr/metrics"
+for want in 'jointlimits_build_info{' 'grpc_server_handled_total{' 'process_resident_memory_bytes '; do
+  [[ $metrics == *"$want"* ]] || fail "no $want in the metrics"
+done
+echo "$metrics" | grep -Eq '^jointlimits_frames_evaluated_total\{limit_set="[a-z_]+"\} [1-9]' \
+  || fail "no frames counted in the metrics: $(echo "$metrics" | grep jointlimits_frames)"
+pass "metrics on $metrics_addr: build info, gRPC and jointlimits_ counters, process gauges"
 
 cat > "$work/docker_cli.json" <<'EOF'
 {"name": "docker_cli", "joints": [
@@ -277,6 +293,7 @@ containers+=("$run_id-ro")
 current=$run_id-ro
 eng run -d --name "$current" --network host --read-only --tmpfs /tmp \
   -e JOINTLIMITS_LISTEN="$addr" -e JOINTLIMITS_RELOAD_INTERVAL_S=0.2 \
+  -e JOINTLIMITS_METRICS_LISTEN=off \
   -v "$(pwd)/$cm:/etc/jointlimits/limit-sets:ro" \
   "$image" --read-only-dir /etc/jointlimits/limit-sets >/dev/null || fail "run $current"
 wait_healthy "$current"

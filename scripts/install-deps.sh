@@ -20,6 +20,9 @@ BUILD_PKGS=(
   libgrpc++-dev libgrpc-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
   libabsl-dev libglm-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
   libbenchmark-dev libhwy-dev libcli11-dev nlohmann-json3-dev
+  # The metrics endpoint (prometheus-cpp, on civetweb), and a real Prometheus
+  # for the test that scrapes the server (tests/server/test_prometheus.py).
+  prometheus-cpp-dev prometheus
   python3 python3-grpcio python3-protobuf python3-numpy python3-scipy python3-pytest
   python3-yaml python3-matplotlib openssl
   python3-venv python3-pip
@@ -27,6 +30,7 @@ BUILD_PKGS=(
 )
 RUNTIME_PKGS=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libhwy1 libspdlog1.10 libfmt9
+  libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1
   libc-ares2 libre2-9 libssl3 zlib1g ca-certificates
 )
 

@@ -44,6 +44,9 @@ set(JOINTLIMITS_SERVER_PYTESTS
   auth
   limits
   read_only
+  metrics
+  health
+  prometheus
 )
 foreach(name ${JOINTLIMITS_SERVER_PYTESTS})
   add_test(

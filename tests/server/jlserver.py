@@ -191,8 +191,10 @@ class ServerProcess:
             env = dict(os.environ if self.env is None else self.env)
             if not self.use_flags:
                 env.setdefault("JOINTLIMITS_LISTEN", self.address)
-                env.setdefault("JOINTLIMITS_METRICS_LISTEN",
-                               "127.0.0.1:0" if self.metrics else "off")
+                if self.metrics:
+                    env["JOINTLIMITS_METRICS_LISTEN"] = "127.0.0.1:0"
+                else:
+                    env.setdefault("JOINTLIMITS_METRICS_LISTEN", "off")
                 self.address = env["JOINTLIMITS_LISTEN"]
             with open(self.log_path, "ab") as log:
                 self._log_offset = log.tell()
@@ -322,6 +324,32 @@ class ServerProcess:
 
     def health(self):
         return health_pb2_grpc.HealthStub(self.channel())
+
+
+# -- metrics ------------------------------------------------------------------
+
+_SAMPLE = re.compile(r'^([a-zA-Z_:][a-zA-Z0-9_:]*)(?:\{(.*)\})?\s+(\S+)$')
+_LABEL = re.compile(r'([a-zA-Z_][a-zA-Z0-9_]*)="((?:[^"\\]|\\.)*)"')
+
+
+def parse_metrics(text):
+    """The samples of a Prometheus text exposition: {(name, frozenset of
+    (label, value)): value}."""
+    out = {}
+    for line in text.splitlines():
+        if not line or line.startswith("#"):
+            continue
+        m = _SAMPLE.match(line)
+        assert m, f"not a sample line: {line!r}"
+        labels = frozenset(_LABEL.findall(m.group(2) or ""))
+        out[(m.group(1), labels)] = float(m.group(3))
+    return out
+
+
+def sample(samples, name, **labels):
+    """The value of the one sample `name` with exactly `labels` (None when
+    absent)."""
+    return samples.get((name, frozenset(labels.items())))
 
 
 # -- limit sets ---------------------------------------------------------------
