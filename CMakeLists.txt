@@ -33,6 +33,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(proto)
+add_subdirectory(wire)
 add_subdirectory(server)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/client/CMakeLists.txt)
   add_subdirectory(client)

@@ -1,19 +1,18 @@
-// Limit-set JSON (protobuf JSON mapping of LimitSet, as the server, CLI and
-// clients read it) into the converter and the compiler: never a crash; a set
-// that compiles then evaluates cleanly.
-#include <google/protobuf/util/json_util.h>
-
+// Limit-set JSON (the limit-set file format, as the server, CLI and clients
+// read it: wire/limit_set_file.h) into the converter and the compiler: never
+// a crash; a set that compiles then evaluates cleanly.
 #include <string>
 
 #include "fuzz_support.h"
-#include "server/convert.h"
+#include "wire/convert.h"
+#include "wire/limit_set_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  jointlimits::v1::LimitSet proto;
-  const std::string json(reinterpret_cast<const char*>(data), size);
-  if (!google::protobuf::util::JsonStringToMessage(json, &proto).ok()) return 0;
+  auto proto = jointlimits::wire::ParseLimitSetJson(
+      absl::string_view(reinterpret_cast<const char*>(data), size));
+  if (!proto.ok()) return 0;
   auto set = jointlimits::CompiledLimitSet::Compile(
-      jointlimits::server::ToLimitSetSpec(proto));
+      jointlimits::wire::ToLimitSetSpec(*proto));
   if (!set.ok()) {
     if (set.status().message().empty())
       jointlimits::fuzz::Fail("empty error message", 0);

@@ -3,13 +3,13 @@
 #include <string>
 
 #include "fuzz_support.h"
-#include "server/convert.h"
+#include "wire/convert.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   jointlimits::v1::LimitSet proto;
   if (!proto.ParseFromArray(data, static_cast<int>(size))) return 0;
   auto set = jointlimits::CompiledLimitSet::Compile(
-      jointlimits::server::ToLimitSetSpec(proto));
+      jointlimits::wire::ToLimitSetSpec(proto));
   if (!set.ok()) return 0;
   const size_t j = (*set)->joint_count();
   std::vector<float> q(4 * j * 2);

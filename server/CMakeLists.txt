@@ -8,14 +8,12 @@ add_library(jointlimits_server_lib
   call_log.cc
   catalog.cc
   constraints_service.cc
-  convert.cc
   file_id.cc
   flags.cc
   grpc_metrics.cc
   health_service.cc
   limit_sets_service.cc
   metrics.cc
-  names.cc
   poller.cc
   read_only_dir.cc
   registry.cc
@@ -30,6 +28,7 @@ target_include_directories(jointlimits_server_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(jointlimits_server_lib
   PUBLIC
     jointlimits_core
+    jointlimits_wire
     jointlimits_proto
     gRPC::grpc++
     protobuf::libprotobuf

@@ -6,8 +6,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "jointlimits/core/evaluate.h"
-#include "server/convert.h"
-#include "server/names.h"
+#include "wire/convert.h"
+#include "wire/names.h"
 
 namespace jointlimits::server {
 namespace {
@@ -25,7 +25,7 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
                       const LimitSetEntry** found) {
   result->Clear();
   result->set_seq(batch.seq());
-  if (absl::Status s = CheckLimitSetName(batch.limit_set(), "limit_set");
+  if (absl::Status s = wire::CheckLimitSetName(batch.limit_set(), "limit_set");
       !s.ok()) {
     return s;
   }
@@ -35,7 +35,8 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
     return absl::NotFoundError(absl::StrCat("limit_set: limit set \"",
                                             batch.limit_set(), "\" not found"));
   }
-  absl::StatusOr<Projection> projection = ToProjection(batch.projection());
+  absl::StatusOr<Projection> projection =
+      wire::ToProjection(batch.projection());
   if (!projection.ok()) return projection.status();
 
   const CompiledLimitSet& set = *entry->compiled;

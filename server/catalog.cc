@@ -6,10 +6,10 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "jointlimits/core/compiled_limit_set.h"
-#include "server/convert.h"
 #include "server/log_format.h"
-#include "server/names.h"
 #include "spdlog/spdlog.h"
+#include "wire/convert.h"
+#include "wire/names.h"
 
 namespace jointlimits::server {
 
@@ -41,13 +41,13 @@ absl::Status CheckSetLimits(const v1::LimitSet& set,
 
 absl::StatusOr<std::shared_ptr<LimitSetEntry>> CompileEntry(
     v1::LimitSet set, const ServerLimits& limits) {
-  if (absl::Status s = CheckLimitSetName(set.name(), "limit_set.name");
+  if (absl::Status s = wire::CheckLimitSetName(set.name(), "limit_set.name");
       !s.ok()) {
     return s;
   }
   if (absl::Status s = CheckSetLimits(set, limits); !s.ok()) return s;
   absl::StatusOr<std::shared_ptr<const CompiledLimitSet>> compiled =
-      CompiledLimitSet::Compile(ToLimitSetSpec(set));
+      CompiledLimitSet::Compile(wire::ToLimitSetSpec(set));
   if (!compiled.ok()) {
     // The core's message names the joint, the field and the problem.
     return absl::InvalidArgumentError(compiled.status().message());
@@ -74,17 +74,17 @@ absl::Status Catalog::ReadOnlyError() const {
 absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
   if (read_only()) return ReadOnlyError();
   absl::MutexLock lock(&write_mu_);
-  LimitSetDirContents contents = store_->LoadAll();
+  wire::LimitSetDirContents contents = store_->LoadAll();
   if (!contents.readable) {
     return absl::FailedPreconditionError(
         absl::StrCat("cannot read the data directory ", store_->dir()));
   }
   if (contents.json_files_seen == 0 && !seed_dir.empty() &&
       !store_->WasSeeded()) {
-    LimitSetDirContents seeds =
-        ReadLimitSetDir(seed_dir, /*name_from_file_name=*/false);
+    wire::LimitSetDirContents seeds =
+        ReadLimitSetDirLogged(seed_dir, wire::FileNaming::kFillsEmptyName);
     size_t seeded = 0;
-    for (LimitSetFile& file : seeds.files) {
+    for (wire::LimitSetFile& file : seeds.files) {
       file.set.set_version(1);
       if (registry_->Current()->sets.size() >= limits_.max_limit_sets) {
         spdlog::error(
@@ -122,7 +122,7 @@ absl::Status Catalog::LoadAtStartup(const std::string& seed_dir) {
   }
   std::vector<std::shared_ptr<const LimitSetEntry>> loaded;
   loaded.reserve(contents.files.size());
-  for (LimitSetFile& file : contents.files) {
+  for (wire::LimitSetFile& file : contents.files) {
     if (file.set.version() == 0) {
       spdlog::warn("store: {} has no version; serving it as version 1",
                    file.path);
@@ -190,7 +190,7 @@ absl::StatusOr<v1::LimitSet> Catalog::Put(const v1::LimitSet& set,
 absl::StatusOr<uint64_t> Catalog::Delete(absl::string_view name,
                                          uint64_t expected_version) {
   if (read_only()) return ReadOnlyError();
-  if (absl::Status s = CheckLimitSetName(name, "name"); !s.ok()) return s;
+  if (absl::Status s = wire::CheckLimitSetName(name, "name"); !s.ok()) return s;
   absl::MutexLock lock(&write_mu_);
   const LimitSetEntry* current = registry_->Current()->Find(name);
   if (current == nullptr) {

@@ -5,7 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "server/call_log.h"
-#include "server/names.h"
+#include "wire/names.h"
 
 namespace jointlimits::server {
 namespace {
@@ -92,7 +92,7 @@ grpc::ServerUnaryReactor* LimitSetsService::GetLimitSet(
       state_->loaded()
           ? CheckToken(auth_, *context, Scope::kRead, kGetLimitSetMethod)
           : StartingError();
-  if (status.ok()) status = CheckLimitSetName(request->name(), "name");
+  if (status.ok()) status = wire::CheckLimitSetName(request->name(), "name");
   if (status.ok()) {
     std::shared_ptr<const RegistrySnapshot> snapshot =
         catalog_->registry().Current();

@@ -15,9 +15,10 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "server/catalog.h"
 #include "server/log_format.h"
-#include "server/names.h"
 #include "server/store.h"
 #include "spdlog/spdlog.h"
+#include "wire/limit_set_file.h"
+#include "wire/names.h"
 
 namespace jointlimits::server {
 namespace {
@@ -94,7 +95,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes, size_t* rejected) {
     const std::string name =
         file_name.substr(0, file_name.size() - kJsonSuffix.size());
     auto served_it = current->sets.end();
-    if (IsValidLimitSetName(name)) served_it = current->sets.find(name);
+    if (wire::IsValidLimitSetName(name)) served_it = current->sets.find(name);
     const LimitSetEntry* served =
         served_it == current->sets.end() ? nullptr : served_it->second.get();
     auto take = [&](std::shared_ptr<const LimitSetEntry> entry) {
@@ -134,7 +135,7 @@ bool ReadOnlyDir::PollLocked(size_t* changes, size_t* rejected) {
     }
 
     absl::StatusOr<v1::LimitSet> set =
-        ReadLimitSetFile(path, /*name_from_file_name=*/true);
+        wire::ReadLimitSetFile(path, wire::FileNaming::kNamesTheSet);
     if (!set.ok()) {
       spdlog::error("read-only: skipping invalid limit-set file {}: {}; {}",
                     LogPath(path), LogText(set.status().message()),

@@ -14,10 +14,9 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "google/protobuf/util/json_util.h"
 #include "server/log_format.h"
-#include "server/names.h"
 #include "spdlog/spdlog.h"
+#include "wire/names.h"
 
 namespace jointlimits::server {
 namespace {
@@ -33,38 +32,6 @@ std::string ErrnoText(int err) { return std::strerror(err); }
 
 absl::Status ErrnoStatus(int err, absl::string_view what) {
   return absl::InternalError(absl::StrCat(what, ": ", ErrnoText(err)));
-}
-
-/// Reads a whole file of at most kMaxLimitSetFileBytes.
-absl::StatusOr<std::string> ReadSmallFile(const std::string& path) {
-  // O_NONBLOCK: a FIFO swapped in after the caller's check must not block.
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) return ErrnoStatus(errno, "open");
-  struct stat st;
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    return absl::InvalidArgumentError("not a regular file");
-  }
-  std::string data;
-  char buf[64 * 1024];
-  while (true) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      int err = errno;
-      ::close(fd);
-      return ErrnoStatus(err, "read");
-    }
-    if (n == 0) break;
-    if (data.size() + static_cast<size_t>(n) > kMaxLimitSetFileBytes) {
-      ::close(fd);
-      return absl::OutOfRangeError(
-          absl::StrCat("larger than ", kMaxLimitSetFileBytes, " bytes"));
-    }
-    data.append(buf, static_cast<size_t>(n));
-  }
-  ::close(fd);
-  return data;
 }
 
 absl::Status WriteAll(int fd, absl::string_view data) {
@@ -85,96 +52,14 @@ bool IsTempFileName(absl::string_view name) {
 
 }  // namespace
 
-absl::StatusOr<v1::LimitSet> ParseLimitSetJson(absl::string_view json) {
-  v1::LimitSet set;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  auto status = google::protobuf::util::JsonStringToMessage(
-      google::protobuf::StringPiece(json.data(), json.size()), &set, options);
-  if (!status.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "not a LimitSet in protobuf JSON: ", std::string(status.message())));
-  }
-  return set;
-}
-
-std::string LimitSetToJson(const v1::LimitSet& set) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  // A LimitSet has no field JSON cannot print; the status is always OK.
-  (void)google::protobuf::util::MessageToJsonString(set, &out, options);
-  if (out.empty() || out.back() != '\n') out.push_back('\n');
-  return out;
-}
-
-absl::StatusOr<v1::LimitSet> ReadLimitSetFile(const std::string& path,
-                                              bool name_from_file_name) {
-  const std::string file_name = fs::path(path).filename().string();
-  if (!absl::EndsWith(file_name, kJsonSuffix)) {
-    return absl::InvalidArgumentError("not a .json file");
-  }
-  const std::string stem =
-      file_name.substr(0, file_name.size() - kJsonSuffix.size());
-  std::error_code type_ec;
-  if (!fs::is_regular_file(path, type_ec)) {
-    return absl::InvalidArgumentError("not a regular file");
-  }
-  if (name_from_file_name && !IsValidLimitSetName(stem)) {
-    return CheckLimitSetName(stem, "file name");
-  }
-  absl::StatusOr<std::string> data = ReadSmallFile(path);
-  if (!data.ok()) return data.status();
-  absl::StatusOr<v1::LimitSet> set = ParseLimitSetJson(*data);
-  if (!set.ok()) return set.status();
-  if (set->name().empty()) {
-    if (!IsValidLimitSetName(stem)) {
-      return absl::InvalidArgumentError(
-          "the set has no name and the file name is not a valid one");
-    }
-    set->set_name(stem);
-  } else if (name_from_file_name && set->name() != stem) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "the set is named \"", set->name(), "\" but the file is ", file_name));
-  }
-  return set;
-}
-
-LimitSetDirContents ReadLimitSetDir(const std::string& dir,
-                                    bool name_from_file_name) {
-  LimitSetDirContents contents;
-  std::error_code ec;
-  fs::directory_iterator it(dir, ec);
-  if (ec) {
-    spdlog::error("store: cannot list directory {}: {}", dir, ec.message());
-    contents.readable = false;
-    return contents;
-  }
-  std::vector<fs::path> paths;
-  for (; it != fs::directory_iterator(); it.increment(ec)) {
-    if (ec) {
-      spdlog::error("store: listing directory {}: {}", dir, ec.message());
-      contents.readable = false;
-      break;
-    }
-    const std::string file_name = it->path().filename().string();
-    if (absl::StartsWith(file_name, ".")) continue;  // lock, marker, temps
-    if (!absl::EndsWith(file_name, kJsonSuffix)) continue;
-    paths.push_back(it->path());
-  }
-  std::sort(paths.begin(), paths.end());
-  for (const fs::path& path : paths) {
-    ++contents.json_files_seen;
-    absl::StatusOr<v1::LimitSet> set =
-        ReadLimitSetFile(path.string(), name_from_file_name);
-    if (!set.ok()) {
-      ++contents.damaged;
-      // The message may quote the file's bytes (the JSON parser's does).
-      spdlog::error("store: skipping damaged limit-set file {}: {}",
-                    LogPath(path.string()), LogText(set.status().message()));
-      continue;
-    }
-    contents.files.push_back(LimitSetFile{path.string(), *std::move(set)});
+wire::LimitSetDirContents ReadLimitSetDirLogged(const std::string& dir,
+                                                wire::FileNaming naming) {
+  wire::LimitSetDirContents contents = wire::ReadLimitSetDir(dir, naming);
+  if (!contents.readable) spdlog::error("store: {}", contents.error);
+  for (const wire::DamagedFile& file : contents.damaged) {
+    // The message may quote the file's bytes (the JSON parser's does).
+    spdlog::error("store: skipping damaged limit-set file {}: {}",
+                  LogPath(file.path), LogText(file.status.message()));
   }
   return contents;
 }
@@ -226,7 +111,7 @@ std::string Store::PathFor(absl::string_view name) const {
   return (fs::path(dir_) / absl::StrCat(name, kJsonSuffix)).string();
 }
 
-LimitSetDirContents Store::LoadAll() {
+wire::LimitSetDirContents Store::LoadAll() {
   std::error_code ec;
   for (fs::directory_iterator it(dir_, ec), end; !ec && it != end;
        it.increment(ec)) {
@@ -240,7 +125,7 @@ LimitSetDirContents Store::LoadAll() {
                    ErrnoText(errno));
     }
   }
-  return ReadLimitSetDir(dir_, /*name_from_file_name=*/true);
+  return ReadLimitSetDirLogged(dir_, wire::FileNaming::kNamesTheSet);
 }
 
 absl::Status Store::WriteFileAtomically(const std::string& file_name,
@@ -281,15 +166,16 @@ absl::Status Store::WriteFileAtomically(const std::string& file_name,
 }
 
 absl::Status Store::Write(const v1::LimitSet& set) {
-  if (!IsValidLimitSetName(set.name())) {
-    return CheckLimitSetName(set.name(), "limit_set.name");
+  if (!wire::IsValidLimitSetName(set.name())) {
+    return wire::CheckLimitSetName(set.name(), "limit_set.name");
   }
   return WriteFileAtomically(absl::StrCat(set.name(), kJsonSuffix),
-                             LimitSetToJson(set));
+                             wire::LimitSetToJson(set));
 }
 
 absl::Status Store::Remove(absl::string_view name) {
-  if (!IsValidLimitSetName(name)) return CheckLimitSetName(name, "name");
+  if (!wire::IsValidLimitSetName(name))
+    return wire::CheckLimitSetName(name, "name");
   const std::string file_name = absl::StrCat(name, kJsonSuffix);
   if (::unlinkat(dir_fd_, file_name.c_str(), 0) != 0 && errno != ENOENT) {
     return absl::InternalError(absl::StrCat("store: removing ", PathFor(name),

@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(server)
+add_subdirectory(wire)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt)
   add_subdirectory(conformance)
 endif()

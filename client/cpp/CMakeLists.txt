@@ -8,18 +8,18 @@ target_include_directories(jointlimits_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(jointlimits_client
   PUBLIC jointlimits_proto gRPC::grpc++ protobuf::libprotobuf
          absl::status absl::statusor absl::time absl::function_ref absl::strings
-  PRIVATE jointlimits_health_proto)
+  PRIVATE jointlimits_health_proto jointlimits_wire)
 set_target_properties(jointlimits_client PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The CLI. Local evaluation (--limits) goes through core/ with the server's
-# one wire-to-core converter (server/convert.h in jointlimits_server_lib).
+# The CLI. Local evaluation (--limits) goes through core/ with the one
+# wire-to-core converter (wire/convert.h in jointlimits_wire).
 add_library(jointlimits_cli_support STATIC cli/pose_csv.cc)
 target_include_directories(jointlimits_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jointlimits_cli_support PUBLIC absl::status absl::statusor absl::strings)
 
 add_executable(jointlimits cli/main.cc)
 target_link_libraries(jointlimits PRIVATE
-  jointlimits_client jointlimits_cli_support jointlimits_server_lib jointlimits_core
+  jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
   CLI11::CLI11 absl::str_format)
 install(TARGETS jointlimits RUNTIME DESTINATION bin)
 

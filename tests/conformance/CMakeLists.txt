@@ -12,7 +12,7 @@ set(_jl_py ${JOINTLIMITS_CONFORMANCE_PYTHON3})
 # Every vector through core's C++ API, best SIMD target and forced scalar.
 add_executable(jointlimits_vector_tests vector_file.cc vector_test.cc)
 target_link_libraries(jointlimits_vector_tests
-  PRIVATE jointlimits_core nlohmann_json::nlohmann_json GTest::gtest_main)
+  PRIVATE jointlimits_core jointlimits_wire nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(jointlimits_vector_tests
   PRIVATE JOINTLIMITS_VECTORS_DIR="${PROJECT_SOURCE_DIR}/tests/vectors")
 gtest_discover_tests(jointlimits_vector_tests DISCOVERY_MODE PRE_TEST

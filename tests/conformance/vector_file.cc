@@ -7,70 +7,13 @@
 #include <limits>
 #include <stdexcept>
 
+#include "wire/convert.h"
+#include "wire/limit_set_file.h"
+
 namespace jointlimits::conformance {
 namespace {
 
 using nlohmann::json;
-
-/// The field `camel` (JSON name) or `snake` (original proto name); null when
-/// neither is present.
-const json* Field(const json& obj, const char* camel, const char* snake) {
-  if (!obj.is_object()) throw std::runtime_error("expected a JSON object");
-  if (auto it = obj.find(camel); it != obj.end()) return &*it;
-  if (auto it = obj.find(snake); it != obj.end()) return &*it;
-  return nullptr;
-}
-
-double NumberOr(const json& obj, const char* camel, const char* snake,
-                double fallback) {
-  const json* v = Field(obj, camel, snake);
-  return v == nullptr || v->is_null() ? fallback : JsonNumber(*v);
-}
-
-WireQuat QuatOr(const json& obj, const char* camel, const char* snake) {
-  const json* v = Field(obj, camel, snake);
-  if (v == nullptr || v->is_null()) return WireQuat{};  // unset: identity
-  // A present Quat is a proto3 message: each absent component is 0.
-  WireQuat q;
-  q.x = static_cast<float>(NumberOr(*v, "x", "x", 0.0));
-  q.y = static_cast<float>(NumberOr(*v, "y", "y", 0.0));
-  q.z = static_cast<float>(NumberOr(*v, "z", "z", 0.0));
-  q.w = static_cast<float>(NumberOr(*v, "w", "w", 0.0));
-  return q;
-}
-
-JointLimitSpec JointFromJson(const json& j) {
-  JointLimitSpec out;
-  if (const json* name = Field(j, "joint", "joint"))
-    out.joint = name->get<std::string>();
-  out.parent_frame = QuatOr(j, "parentFrame", "parent_frame");
-  out.child_frame = QuatOr(j, "childFrame", "child_frame");
-  const json* polygon = Field(j, "polygon", "polygon");
-  const json* ellipse = Field(j, "ellipse", "ellipse");
-  if (polygon != nullptr && ellipse != nullptr) {
-    throw std::runtime_error("joint has both polygon and ellipse (a oneof)");
-  }
-  if (polygon != nullptr) {
-    SwingPolygon p;
-    if (const json* verts = Field(*polygon, "vertices", "vertices")) {
-      for (const json& v : *verts) {
-        p.vertices.push_back({NumberOr(v, "polarDeg", "polar_deg", 0.0),
-                              NumberOr(v, "azimuthDeg", "azimuth_deg", 0.0)});
-      }
-    }
-    out.swing = p;
-  } else if (ellipse != nullptr) {
-    out.swing = SwingEllipse{
-        NumberOr(*ellipse, "halfAngleXDeg", "half_angle_x_deg", 0.0),
-        NumberOr(*ellipse, "halfAngleYDeg", "half_angle_y_deg", 0.0)};
-  }
-  if (const json* t = Field(j, "twist", "twist");
-      t != nullptr && !t->is_null()) {
-    out.twist = TwistRange{NumberOr(*t, "minDeg", "min_deg", 0.0),
-                           NumberOr(*t, "maxDeg", "max_deg", 0.0)};
-  }
-  return out;
-}
 
 std::vector<bool> Flags(const json& v, size_t n, const char* what) {
   std::vector<bool> out;
@@ -105,13 +48,9 @@ double JsonNumber(const json& v) {
 }
 
 LimitSetSpec LimitSetFromJson(const json& j) {
-  LimitSetSpec spec;
-  if (const json* name = Field(j, "name", "name"))
-    spec.name = name->get<std::string>();
-  if (const json* joints = Field(j, "joints", "joints")) {
-    for (const json& jl : *joints) spec.joints.push_back(JointFromJson(jl));
-  }
-  return spec;
+  absl::StatusOr<v1::LimitSet> set = wire::ParseLimitSetJson(j.dump());
+  if (!set.ok()) throw std::runtime_error(std::string(set.status().message()));
+  return wire::ToLimitSetSpec(*set);
 }
 
 double Vector::ToleranceDeg(size_t i) const {

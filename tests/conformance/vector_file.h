@@ -1,6 +1,5 @@
 // Reading the conformance vectors (tests/vectors/*.json, format described in
-// tests/vectors/README.md) and the protobuf JSON mapping of a LimitSet into
-// core's LimitSetSpec.
+// tests/vectors/README.md).
 #ifndef JOINTLIMITS_TESTS_CONFORMANCE_VECTOR_FILE_H_
 #define JOINTLIMITS_TESTS_CONFORMANCE_VECTOR_FILE_H_
 
@@ -45,11 +44,9 @@ struct Vector {
 /// string holding a number, "NaN", "Infinity" or "-Infinity".
 double JsonNumber(const nlohmann::json& v);
 
-/// The protobuf JSON mapping of jointlimits.v1.LimitSet into a LimitSetSpec.
-/// Accepts the lowerCamelCase JSON names and the original snake_case names;
-/// absent fields take their proto3 defaults (an absent frame is the identity,
-/// an absent component of a present frame is 0). Throws std::runtime_error
-/// on a malformed document.
+/// A vector's limit set (the limit-set file format) into a LimitSetSpec,
+/// through wire's one parser and converter. Throws std::runtime_error on a
+/// malformed document.
 LimitSetSpec LimitSetFromJson(const nlohmann::json& j);
 
 /// Parses one vector file; throws std::runtime_error when it is malformed.

@@ -19,7 +19,7 @@
 #include "server/read_only_dir.h"
 #include "server/registry.h"
 #include "server/transport.h"
-#include "temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace jointlimits::server {
 namespace {
@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 constexpr char kReadToken[] = "read-token-0123456789abcdef";
 constexpr char kAdminToken[] = "admin-token-0123456789abcdef";
 
-using ::jointlimits::server::testing::TempDir;
+using ::jointlimits::tests::TempDir;
 
 void WriteFile(const fs::path& path, const std::string& text) {
   // A new file renamed over the old one: a new inode, as a ConfigMap update.

@@ -1,5 +1,5 @@
-// Unit tests of jointlimits_server_lib: names, conversion, the registry, the
-// store, the catalog and the batch evaluator, without gRPC.
+// Unit tests of jointlimits_server_lib: log text, the registry, the store,
+// the catalog and the batch evaluator, without gRPC.
 #include <unistd.h>
 
 #include <cstdlib>
@@ -13,12 +13,10 @@
 #include "jointlimits/core/evaluate.h"
 #include "server/batch_evaluator.h"
 #include "server/catalog.h"
-#include "server/convert.h"
 #include "server/log_format.h"
-#include "server/names.h"
 #include "server/registry.h"
 #include "server/store.h"
-#include "temp_dir.h"
+#include "tests/support/temp_dir.h"
 
 namespace jointlimits::server {
 namespace {
@@ -38,26 +36,7 @@ v1::LimitSet EllipseSet(const std::string& name, double half_angle,
   return set;
 }
 
-using ::jointlimits::server::testing::TempDir;
-
-TEST(NamesTest, AcceptsThePattern) {
-  for (const char* name : {"a", "Z9", "a-b_c.d", "a..b", "x-"}) {
-    EXPECT_TRUE(IsValidLimitSetName(name)) << name;
-  }
-  EXPECT_TRUE(IsValidLimitSetName(std::string(128, 'x')));
-}
-
-TEST(NamesTest, RejectsEverythingElse) {
-  for (const char* name : {"", ".", "..", "../x", ".hidden", "a/b", "-a", "_a",
-                           "a b", "a\\b", "caf\xc3\xa9", "a:b"}) {
-    EXPECT_FALSE(IsValidLimitSetName(name)) << name;
-    absl::Status s = CheckLimitSetName(name, "name");
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-    EXPECT_NE(s.message().find("name"), absl::string_view::npos);
-  }
-  EXPECT_FALSE(IsValidLimitSetName(std::string(129, 'x')));
-  EXPECT_FALSE(IsValidLimitSetName(std::string("a\0b", 3)));
-}
+using ::jointlimits::tests::TempDir;
 
 TEST(LogTextTest, OneLineEscapedAndBounded) {
   EXPECT_EQ(LogText("plain text"), "plain text");
@@ -74,73 +53,6 @@ TEST(LogTextTest, OneLineEscapedAndBounded) {
   EXPECT_LE(logged.size(), 512u + 3);
   EXPECT_EQ(logged.find('\x01'), std::string::npos);
   EXPECT_EQ(logged.substr(logged.size() - 3), "...");
-}
-
-TEST(ConvertTest, QuaternionsKeepWireOrder) {
-  v1::Quat q;
-  q.set_x(1);
-  q.set_y(2);
-  q.set_z(3);
-  q.set_w(4);
-  WireQuat w = ToWireQuat(q);
-  EXPECT_EQ(w.x, 1);
-  EXPECT_EQ(w.y, 2);
-  EXPECT_EQ(w.z, 3);
-  EXPECT_EQ(w.w, 4);
-}
-
-TEST(ConvertTest, FieldByField) {
-  v1::LimitSet set;
-  set.set_name("s");
-  v1::JointLimit* a = set.add_joints();
-  a->set_joint("a");  // nothing set: identity frames, no limits
-  v1::JointLimit* b = set.add_joints();
-  b->set_joint("b");
-  b->mutable_parent_frame()->set_x(0.6f);
-  b->mutable_parent_frame()->set_w(0.8f);
-  for (auto [polar, azimuth] :
-       {std::pair{10.0, 0.0}, {20.0, 120.0}, {30.0, 240.0}}) {
-    v1::KeyOrientation* v = b->mutable_polygon()->add_vertices();
-    v->set_polar_deg(polar);
-    v->set_azimuth_deg(azimuth);
-  }
-  b->mutable_twist()->set_min_deg(-5);
-  b->mutable_twist()->set_max_deg(15);
-  v1::JointLimit* c = set.add_joints();
-  c->set_joint("c");
-  c->mutable_ellipse()->set_half_angle_x_deg(11);
-  c->mutable_ellipse()->set_half_angle_y_deg(22);
-
-  LimitSetSpec spec = ToLimitSetSpec(set);
-  ASSERT_EQ(spec.joints.size(), 3u);
-  EXPECT_EQ(spec.name, "s");
-  const JointLimitSpec& sa = spec.joints[0];
-  EXPECT_EQ(sa.parent_frame.w, 1.0f);
-  EXPECT_EQ(sa.child_frame.w, 1.0f);
-  EXPECT_EQ(sa.parent_frame.x, 0.0f);
-  EXPECT_TRUE(std::holds_alternative<SwingNone>(sa.swing));
-  EXPECT_FALSE(sa.twist.has_value());
-  const JointLimitSpec& sb = spec.joints[1];
-  EXPECT_EQ(sb.parent_frame.x, 0.6f);
-  EXPECT_EQ(sb.parent_frame.w, 0.8f);
-  EXPECT_EQ(sb.child_frame.w, 1.0f);
-  ASSERT_TRUE(std::holds_alternative<SwingPolygon>(sb.swing));
-  const auto& vertices = std::get<SwingPolygon>(sb.swing).vertices;
-  ASSERT_EQ(vertices.size(), 3u);
-  EXPECT_EQ(vertices[2].polar_deg, 30);
-  EXPECT_EQ(vertices[2].azimuth_deg, 240);
-  ASSERT_TRUE(sb.twist.has_value());
-  EXPECT_EQ(sb.twist->min_deg, -5);
-  EXPECT_EQ(sb.twist->max_deg, 15);
-  ASSERT_TRUE(std::holds_alternative<SwingEllipse>(spec.joints[2].swing));
-  EXPECT_EQ(std::get<SwingEllipse>(spec.joints[2].swing).half_angle_y_deg, 22);
-}
-
-TEST(ConvertTest, Projection) {
-  EXPECT_EQ(*ToProjection(v1::PROJECTION_RADIAL), Projection::kRadial);
-  EXPECT_EQ(*ToProjection(v1::PROJECTION_NEAREST), Projection::kNearest);
-  EXPECT_EQ(ToProjection(5).status().code(),
-            absl::StatusCode::kInvalidArgument);
 }
 
 TEST(RegistryTest, SnapshotsAreImmutable) {
@@ -180,10 +92,10 @@ TEST(StoreTest, WriteLoadRemove) {
   // A damaged file and a leftover temporary file.
   std::ofstream(dir.path() / "bad.json") << "{nope";
   std::ofstream(dir.path() / ".arm.json.tmp-1-1") << "{";
-  LimitSetDirContents contents = (*store)->LoadAll();
+  wire::LimitSetDirContents contents = (*store)->LoadAll();
   ASSERT_EQ(contents.files.size(), 1u);
   EXPECT_EQ(contents.files[0].set.SerializeAsString(), set.SerializeAsString());
-  EXPECT_EQ(contents.damaged, 1u);
+  EXPECT_EQ(contents.damaged.size(), 1u);
   EXPECT_EQ(contents.json_files_seen, 2u);
   EXPECT_TRUE(fs::exists(dir.path() / "bad.json"));
   EXPECT_FALSE(fs::exists(dir.path() / ".arm.json.tmp-1-1"));

@@ -33,7 +33,7 @@
 #include "jointlimits/client/client.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "jointlimits/core/evaluate.h"
-#include "server/convert.h"
+#include "wire/convert.h"
 
 namespace jointlimits::cli {
 namespace {
@@ -199,7 +199,7 @@ std::optional<Failure> EvaluateLocal(const EvalFlags& e, bool clamp,
                                      Evaluation* ev) {
   auto set = client::ReadLimitSetFile(e.limits);
   if (!set.ok()) return InputFailure(set.status());
-  auto compiled = CompiledLimitSet::Compile(server::ToLimitSetSpec(*set));
+  auto compiled = CompiledLimitSet::Compile(wire::ToLimitSetSpec(*set));
   if (!compiled.ok()) {
     return Failure{kExitInvalidLimits,
                    absl::StrCat(e.limits, ": invalid limit set: ",

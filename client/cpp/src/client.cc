@@ -1,15 +1,13 @@
 #include "jointlimits/client/client.h"
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "google/protobuf/util/json_util.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "grpcpp/support/channel_arguments.h"
+#include "wire/limit_set_file.h"
 
 namespace jointlimits::client {
 namespace {
@@ -66,43 +64,20 @@ absl::Status BatchStatus(const v1::FrameResult& result) {
 }
 
 absl::StatusOr<v1::LimitSet> ParseLimitSetJson(std::string_view json) {
-  v1::LimitSet set;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  auto status = google::protobuf::util::JsonStringToMessage(
-      google::protobuf::StringPiece(json.data(), json.size()), &set, options);
-  if (!status.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "not a LimitSet in protobuf JSON: ", std::string(status.message())));
-  }
-  return set;
+  return wire::ParseLimitSetJson(absl::string_view(json.data(), json.size()));
 }
 
 absl::StatusOr<v1::LimitSet> ReadLimitSetFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return absl::NotFoundError(absl::StrCat(path, ": cannot open for reading"));
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) {
-    return absl::DataLossError(absl::StrCat(path, ": read error"));
-  }
-  auto set = ParseLimitSetJson(text.str());
+  auto set = wire::ReadLimitSetFile(path, wire::FileNaming::kContentOnly);
   if (!set.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": ", set.status().message()));
+    return absl::Status(set.status().code(),
+                        absl::StrCat(path, ": ", set.status().message()));
   }
   return set;
 }
 
 std::string LimitSetToJson(const v1::LimitSet& set) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions options;
-  options.add_whitespace = true;
-  options.preserve_proto_field_names = false;
-  (void)google::protobuf::util::MessageToJsonString(set, &out, options);
-  return out;
+  return wire::LimitSetToJson(set);
 }
 
 // ---------------------------------------------------------------------------

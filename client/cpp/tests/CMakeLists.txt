@@ -9,7 +9,7 @@ add_executable(jointlimits_client_test
   pose_csv_test.cc
   vectors_test.cc)
 target_link_libraries(jointlimits_client_test PRIVATE
-  jointlimits_client jointlimits_cli_support jointlimits_server_lib jointlimits_core
+  jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
   nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main absl::strings)
 target_compile_definitions(jointlimits_client_test PRIVATE
   JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -14,8 +14,8 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "gtest/gtest.h"
 #include "jointlimits/core/compiled_limit_set.h"
-#include "server/convert.h"
 #include "test_server.h"
+#include "wire/convert.h"
 
 namespace jointlimits::client {
 namespace {
@@ -255,7 +255,7 @@ TEST_F(ClientTest, EvaluateMatchesLocalCore) {
   const v1::LimitSet skeleton = Skeleton();
   auto stored = client_->Put(skeleton);
   ASSERT_TRUE(stored.ok()) << stored.status();
-  auto compiled = CompiledLimitSet::Compile(server::ToLimitSetSpec(skeleton));
+  auto compiled = CompiledLimitSet::Compile(wire::ToLimitSetSpec(skeleton));
   ASSERT_TRUE(compiled.ok()) << compiled.status();
   const size_t joints = (*compiled)->joint_count();
   const uint32_t frames = 300;

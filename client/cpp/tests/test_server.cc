@@ -75,22 +75,6 @@ std::string CliBin() {
   return EnvOr("JOINTLIMITS_CLI_BIN", JOINTLIMITS_TEST_CLI_BIN);
 }
 
-TempDir::TempDir() {
-  std::string base = EnvOr("TMPDIR", "/tmp");
-  std::string pattern = base + "/jointlimits-client-test-XXXXXX";
-  std::vector<char> buf(pattern.begin(), pattern.end());
-  buf.push_back('\0');
-  if (::mkdtemp(buf.data()) == nullptr) {
-    throw std::runtime_error(absl::StrCat("mkdtemp: ", std::strerror(errno)));
-  }
-  path_ = buf.data();
-}
-
-TempDir::~TempDir() {
-  std::error_code ec;
-  std::filesystem::remove_all(path_, ec);
-}
-
 int FreePort() {
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};

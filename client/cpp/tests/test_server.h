@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "tests/support/temp_dir.h"
 
 namespace jointlimits::client::testing {
 
@@ -20,19 +21,7 @@ std::string SourceDir();
 std::string ServerBin();
 std::string CliBin();
 
-/// A fresh temporary directory, removed by the destructor.
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-  std::string File(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
+using ::jointlimits::tests::TempDir;
 
 /// A loopback port nothing listens on right now.
 int FreePort();

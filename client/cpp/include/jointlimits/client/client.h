@@ -103,14 +103,15 @@ v1::FrameBatch MakeBatch(std::string_view set, uint32_t frame_count,
 /// (its code and message) when the server rejected that batch.
 absl::Status BatchStatus(const v1::FrameResult& result);
 
-/// Parses a limit set from the protobuf JSON mapping of LimitSet (the file
-/// format of the server's store, the examples and the CLI). Unknown fields
-/// are INVALID_ARGUMENT.
+/// The limit-set file format (the protobuf JSON mapping of LimitSet: the
+/// server's store, the examples, the CLI), from wire/limit_set_file.h.
+/// Parses a limit set; unknown fields are INVALID_ARGUMENT.
 absl::StatusOr<v1::LimitSet> ParseLimitSetJson(std::string_view json);
 /// Reads and parses a limit-set file; NOT_FOUND / PERMISSION_DENIED /
 /// INVALID_ARGUMENT naming the path.
 absl::StatusOr<v1::LimitSet> ReadLimitSetFile(const std::string& path);
-/// The protobuf JSON of a limit set, indented, camelCase field names.
+/// The JSON of a limit set: indented, lowerCamelCase names, ending in a
+/// newline.
 std::string LimitSetToJson(const v1::LimitSet& set);
 
 /// A bidirectional Stream call: batches pipelined with a bounded window,

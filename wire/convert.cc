@@ -1,8 +1,8 @@
-#include "server/convert.h"
+#include "wire/convert.h"
 
 #include "absl/strings/str_cat.h"
 
-namespace jointlimits::server {
+namespace jointlimits::wire {
 
 WireQuat ToWireQuat(const v1::Quat& q) {
   return WireQuat{q.x(), q.y(), q.z(), q.w()};
@@ -61,4 +61,4 @@ absl::StatusOr<Projection> ToProjection(int projection) {
   }
 }
 
-}  // namespace jointlimits::server
+}  // namespace jointlimits::wire

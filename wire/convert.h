@@ -1,13 +1,13 @@
 // The one place where wire messages become core types.
-#ifndef JOINTLIMITS_SERVER_CONVERT_H_
-#define JOINTLIMITS_SERVER_CONVERT_H_
+#ifndef JOINTLIMITS_WIRE_CONVERT_H_
+#define JOINTLIMITS_WIRE_CONVERT_H_
 
 #include "absl/status/statusor.h"
 #include "jointlimits/core/evaluate.h"
 #include "jointlimits/core/limit_spec.h"
 #include "jointlimits/v1/jointlimits.pb.h"
 
-namespace jointlimits::server {
+namespace jointlimits::wire {
 
 /// The single wire-order quaternion helper: proto Quat (x, y, z, w) to core
 /// WireQuat, same order, scalar last.
@@ -25,6 +25,6 @@ LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set);
 /// `projection` for a value the enum does not define.
 absl::StatusOr<Projection> ToProjection(int projection);
 
-}  // namespace jointlimits::server
+}  // namespace jointlimits::wire
 
-#endif  // JOINTLIMITS_SERVER_CONVERT_H_
+#endif  // JOINTLIMITS_WIRE_CONVERT_H_

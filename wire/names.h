@@ -1,13 +1,13 @@
 // Limit-set names: what is allowed, checked before any file-system use.
-#ifndef JOINTLIMITS_SERVER_NAMES_H_
-#define JOINTLIMITS_SERVER_NAMES_H_
+#ifndef JOINTLIMITS_WIRE_NAMES_H_
+#define JOINTLIMITS_WIRE_NAMES_H_
 
 #include <cstddef>
 
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 
-namespace jointlimits::server {
+namespace jointlimits::wire {
 
 /// The longest limit-set name.
 inline constexpr size_t kMaxLimitSetNameLength = 128;
@@ -20,6 +20,6 @@ bool IsValidLimitSetName(absl::string_view name);
 /// (escaped, and shortened when long) the offending name.
 absl::Status CheckLimitSetName(absl::string_view name, absl::string_view field);
 
-}  // namespace jointlimits::server
+}  // namespace jointlimits::wire
 
-#endif  // JOINTLIMITS_SERVER_NAMES_H_
+#endif  // JOINTLIMITS_WIRE_NAMES_H_

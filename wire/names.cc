@@ -1,11 +1,11 @@
-#include "server/names.h"
+#include "wire/names.h"
 
 #include <string>
 
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 
-namespace jointlimits::server {
+namespace jointlimits::wire {
 namespace {
 
 bool IsAlnum(char c) {
@@ -40,4 +40,4 @@ absl::Status CheckLimitSetName(absl::string_view name,
                    "[A-Za-z0-9][A-Za-z0-9_.-]{0,127}"));
 }
 
-}  // namespace jointlimits::server
+}  // namespace jointlimits::wire
