@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Instructions per quaternion of the kernel (EvaluateKernel, inclusive), per
+# Instructions per quaternion of the kernel (EvaluateDispatch, inclusive), per
 # shape and mode, counted by callgrind: deterministic, unlike timings on a
 # shared machine. valgrind has no AVX-512, so this counts the AVX2 path (8
 # lanes; the AVX-512 path runs 16 lanes with about the same instructions per
@@ -22,7 +22,7 @@ for shape in poly8 poly64 ellipse frame30; do
     valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" "$BIN" "$shape" "$mode" \
       "$TARGET" > /dev/null 2> "$tmp/err" || { cat "$tmp/err" >&2; exit 1; }
     ir=$(callgrind_annotate --inclusive=yes "$tmp/cg" 2> /dev/null |
-         grep -m1 "::EvaluateKernel(" | awk '{gsub(",", "", $1); print $1}')
+         grep -m1 "::EvaluateDispatch(" | awk '{gsub(",", "", $1); print $1}')
     row+=("$(awk -v n="${ir:-0}" 'BEGIN { printf "%.1f", n / (3 * 65536) }')")
   done
   printf '%-8s %7s %7s\n' "$shape" "${row[0]}" "${row[1]}"

@@ -3,6 +3,9 @@ add_library(jointlimits_core
   src/compile.cc
   src/compiled_limit_set.cc
   src/kernel.cc
+  src/kernel_any.cc
+  src/kernel_check.cc
+  src/kernel_clamp.cc
   src/nearest.cc
   src/validate.cc
   src/paper_table.cc
@@ -14,6 +17,8 @@ target_link_libraries(jointlimits_core
   PRIVATE glm::glm hwy::hwy hwy::hwy_contrib)
 # Highway compiles the kernel for every attainable x86-64 target (EMU128 scalar,
 # SSSE3, SSE4, AVX2, AVX-512) and picks one at run time; the baseline stays x86-64.
+# Each output mode's loops are a file of their own (kernel_check.cc,
+# kernel_clamp.cc, kernel_any.cc), so that they compile in parallel.
 target_compile_definitions(jointlimits_core PRIVATE HWY_COMPILE_ALL_ATTAINABLE)
 set_target_properties(jointlimits_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -25,5 +30,5 @@ add_subdirectory(reference)
 # gigabytes, and gathers/intrinsics are not instrumented by ASan anyway. The
 # fuzzers still check every output of the kernel (fuzz/fuzz_support.h).
 if(JOINTLIMITS_BUILD_FUZZ)
-  set_source_files_properties(src/kernel.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+  set_source_files_properties(src/kernel_any.cc src/kernel_check.cc src/kernel_clamp.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
 endif()

@@ -12,7 +12,7 @@ namespace jointlimits::internal {
 ///   P = 4 + p    for x >= 0, y <  0   (in [3, 4))
 /// It increases with the azimuth atan2(y, x) from 0 to 360 degrees, and costs
 /// one division. The kernel computes the same expression in SIMD lanes
-/// (kernel.cc); the compiler uses this one to build the bins.
+/// (kernel-inl.h); the compiler uses this one to build the bins.
 inline double PseudoAngle(double x, double y) {
   const double den = std::abs(x) + std::abs(y);
   if (den == 0.0) return 0.0;

@@ -110,7 +110,7 @@ LimitSetSpec AnatomicalSet() {
 
 /// What a client re-checking a clamped rotation sees: the part that was
 /// clamped (swing, twist) is inside, exactly, not just within rounding. The
-/// kernel aims a hair inside (kernel.cc, kInwardBias; the clamp ends in
+/// kernel aims a hair inside (kernel-inl.h, kInwardBias; the clamp ends in
 /// compile.cc) so that float rounding of the output cannot leave it outside.
 /// Without the aim, 57% of these clamped parts re-check outside (by ~1e-6
 /// degrees). With it, anatomical limits leave at most 1 in 2000 outside:

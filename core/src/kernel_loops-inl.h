@@ -1,0 +1,230 @@
+// The evaluation kernel's loops over a batch, for every Highway target: the
+// contiguous loop (one joint, or per-lane joints), the joint-major
+// transposition of many-joint frames, the tail, the prefetches. Templated on
+// the output mode; kernel_check.cc, kernel_clamp.cc and kernel_any.cc each
+// compile one mode, so that the three compile in parallel.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "compiled_data.h"
+#include "jointlimits/core/evaluate.h"
+
+#if defined(JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_) == \
+    defined(HWY_TARGET_TOGGLE)
+#ifdef JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_
+#undef JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_
+#else
+#define JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_
+#endif
+
+#include "hwy/highway.h"
+#include "kernel-inl.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace jointlimits::internal {
+namespace HWY_NAMESPACE {
+
+/// How far ahead of the kernel the input is prefetched.
+constexpr size_t kPrefetchBytes = 2048;
+/// Vectors per block: each stage runs over a block before the next.
+constexpr size_t kBlock = 3;
+
+template <bool kUniform, OutputMode kMode>
+HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
+                                   const Params<kUniform>& p,
+                                   const float* HWY_RESTRICT in,
+                                   Projection proj, const KernelOutputs& out,
+                                   size_t offset) {
+  Quat4 q;
+  hn::LoadInterleaved4(D(), in, q.x, q.y, q.z, q.w);
+  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink<kMode>{&out, offset});
+}
+
+/// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its
+/// joint's limit (broadcast, no parameter gathers). The quaternions are
+/// transposed through a stack buffer, kJointChunk joints at a time: frame l
+/// joint j goes to slot j Lanes + l with one 16-byte copy, so that each
+/// joint's vector loads contiguously (a gather costs about one cycle per
+/// lane, a copy a fraction); the results go back the same way.
+constexpr size_t kJointChunk = 32;
+
+template <OutputMode kMode>
+void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
+                        size_t f0, Projection proj, const KernelOutputs& out) {
+  using Sink = ContiguousSink<kMode>;
+  const D d;
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const size_t J = cd.joint_count;
+  constexpr size_t kMaxN = 16;
+  HWY_ALIGN float qbuf[kJointChunk * kMaxN * 4];
+  HWY_ALIGN float cbuf[kJointChunk * kMaxN * 4];
+  HWY_ALIGN float sbuf[kJointChunk * kMaxN], tbuf[kJointChunk * kMaxN];
+  HWY_ALIGN uint8_t stbuf[kJointChunk * kMaxN];
+  // Local copies: the compiler cannot know that the stores below leave
+  // `out` itself unchanged.
+  uint8_t* const status = out.status;
+  float* const clamped = kMode == kCheckOnly ? nullptr : out.clamped;
+  const KernelOutputs scratch{stbuf, out.swing_excess ? sbuf : nullptr,
+                              out.twist_excess ? tbuf : nullptr,
+                              out.clamped ? cbuf : nullptr};
+  for (size_t j0 = 0; j0 < J; j0 += kJointChunk) {
+    const size_t nj = J - j0 < kJointChunk ? J - j0 : kJointChunk;
+    // The same rows of the next block of frames are prefetched meanwhile
+    // (input for reading, output for writing): the copies otherwise wait on
+    // memory.
+    const size_t ahead = 4 * N * J;
+    for (size_t l = 0; l < N; ++l) {
+      const float* src = in + 4 * ((f0 + l) * J + j0);
+      for (size_t k = 0; k < 16 * nj; k += 64) {
+        __builtin_prefetch(reinterpret_cast<const char*>(src + ahead) + k);
+        if (clamped != nullptr)
+          __builtin_prefetch(
+              reinterpret_cast<char*>(clamped + (src - in) + ahead) + k, 1);
+      }
+#pragma GCC unroll 8
+      for (size_t j = 0; j < nj; ++j)
+        std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
+    }
+    const auto load = [&](size_t j, Params<true>& p, Quat4& q, Sink& sink) {
+      p = Params<true>{d, di, static_cast<int32_t>(j0 + j)};
+      hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
+      sink = Sink{&scratch, j * N};
+    };
+    size_t j = 0;
+    for (; j + kBlock <= nj; j += kBlock) {
+      Params<true> p[kBlock];
+      Quat4 q[kBlock];
+      Sink sink[kBlock] = {};
+      for (size_t b = 0; b < kBlock; ++b) load(j + b, p[b], q[b], sink[b]);
+      EvaluateBlock<kBlock, true, Sink>(cd, p, q, proj, sink);
+    }
+    for (; j < nj; ++j) {
+      Params<true> p;
+      Quat4 q;
+      Sink sink{&scratch, 0};
+      load(j, p, q, sink);
+      EvaluateBlock<1, true, Sink>(cd, &p, &q, proj, &sink);
+    }
+    for (size_t l = 0; l < N; ++l) {
+      const size_t o = (f0 + l) * J + j0;
+#pragma GCC unroll 8
+      for (size_t k = 0; k < nj; ++k) status[o + k] = stbuf[k * N + l];
+      if (clamped != nullptr) {
+#pragma GCC unroll 8
+        for (size_t k = 0; k < nj; ++k)
+          std::memcpy(clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
+      }
+      if (out.swing_excess) {
+        for (size_t k = 0; k < nj; ++k)
+          out.swing_excess[o + k] = sbuf[k * N + l];
+      }
+      if (out.twist_excess) {
+        for (size_t k = 0; k < nj; ++k)
+          out.twist_excess[o + k] = tbuf[k * N + l];
+      }
+    }
+  }
+}
+
+template <bool kUniform, OutputMode kMode>
+void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
+                 size_t count, Projection proj, const KernelOutputs& out) {
+  using Sink = ContiguousSink<kMode>;
+  const D d;
+  const DI di;
+  const size_t N = hn::Lanes(d);
+  const int32_t J = static_cast<int32_t>(cd.joint_count);
+  Params<kUniform> p{d, di, 0};
+  const int32_t step = static_cast<int32_t>(N % J);
+  const auto advance_joints = [&] {
+    if constexpr (!kUniform) {
+      p.j0 += step;
+      if (p.j0 >= J) p.j0 -= J;
+    }
+  };
+  size_t i = 0;
+  for (; i + kBlock * N <= count; i += kBlock * N) {
+    // The hardware prefetcher alone leaves the loads of a long batch
+    // waiting on memory: ask for the input kPrefetchBytes ahead.
+    for (size_t k = 0; k < kBlock * N * 16; k += 64) {
+      __builtin_prefetch(reinterpret_cast<const char*>(in + 4 * i) +
+                         kPrefetchBytes + k);
+    }
+    Params<kUniform> pb[kBlock];
+    Quat4 q[kBlock];
+    Sink sink[kBlock] = {};
+    for (size_t b = 0; b < kBlock; ++b) {
+      pb[b] = p;
+      advance_joints();
+      hn::LoadInterleaved4(d, in + 4 * (i + b * N), q[b].x, q[b].y, q[b].z,
+                           q[b].w);
+      sink[b] = Sink{&out, i + b * N};
+    }
+    EvaluateBlock<kBlock, kUniform, Sink>(cd, pb, q, proj, sink);
+  }
+  for (; i + N <= count; i += N) {
+    EvaluateContiguous<kUniform, kMode>(cd, p, in + 4 * i, proj, out, i);
+    advance_joints();
+  }
+  if (i == count) return;
+  // The tail: through small buffers padded with identity quaternions.
+  const size_t rem = count - i;
+  HWY_ALIGN float qbuf[64];
+  HWY_ALIGN float cbuf[64];
+  HWY_ALIGN float sbuf[16], tbuf[16];
+  uint8_t stbuf[16];
+  for (size_t l = 0; l < N; ++l) {
+    qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
+    qbuf[4 * l + 3] = 1.0f;
+  }
+  std::memcpy(qbuf, in + 4 * i, rem * 4 * sizeof(float));
+  KernelOutputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
+                     out.twist_excess ? tbuf : nullptr,
+                     out.clamped ? cbuf : nullptr};
+  EvaluateContiguous<kUniform, kMode>(cd, p, qbuf, proj, tail, 0);
+  std::memcpy(out.status + i, stbuf, rem);
+  if (out.swing_excess)
+    std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
+  if (out.twist_excess)
+    std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
+  if (out.clamped)
+    std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
+}
+
+template <OutputMode kMode>
+void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
+                  Projection proj, const KernelOutputs& out) {
+  uint8_t* const status = out.status;
+  float* const swing_excess = out.swing_excess;
+  float* const twist_excess = out.twist_excess;
+  float* const clamped = out.clamped;
+  const size_t J = cd.joint_count;
+  if (J == 1) {
+    EvaluateAll<true, kMode>(cd, in, count, proj, out);
+    return;
+  }
+  // Many frames: joint-major blocks of Lanes frames; the remaining frames
+  // (and single-frame batches) load each lane's own joint parameters.
+  const size_t N = hn::Lanes(D());
+  const size_t frames = count / J;
+  size_t f = 0;
+  if (N > 1) {
+    for (; f + N <= frames; f += N)
+      EvaluateJointMajor<kMode>(cd, in, f, proj, out);
+  }
+  if (f < frames) {
+    const KernelOutputs rest{status + f * J,
+                             swing_excess ? swing_excess + f * J : nullptr,
+                             twist_excess ? twist_excess + f * J : nullptr,
+                             clamped ? clamped + 4 * f * J : nullptr};
+    EvaluateAll<false, kMode>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace jointlimits::internal
+HWY_AFTER_NAMESPACE();
+
+#endif  // JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_ (per target)
