@@ -1,7 +1,12 @@
+# The paper's lookup table as written (the baseline of the kernel's figures):
+# a benchmark's library, not the product's.
+add_library(jointlimits_paper_table STATIC paper_table.cc)
+target_link_libraries(jointlimits_paper_table PUBLIC jointlimits_core)
+
 # jointlimits-bench: the core's figures (Google Benchmark; not a timed test).
 add_executable(jointlimits-bench kernel_bench.cc)
 target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
-                                                benchmark::benchmark)
+                                                jointlimits_paper_table benchmark::benchmark)
 add_subdirectory(load)
 
 # jointlimits-kernel-icount: the kernel under callgrind (bench/kernel_icount.sh).

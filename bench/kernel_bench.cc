@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "jointlimits/core/compiled_limit_set.h"
-#include "jointlimits/core/paper_table.h"
 #include "jointlimits/reference/reference.h"
+#include "paper_table.h"
 #include "sample_limits.h"
 
 namespace jointlimits::bench {

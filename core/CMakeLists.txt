@@ -8,7 +8,6 @@ add_library(jointlimits_core
   src/kernel_clamp.cc
   src/nearest.cc
   src/validate.cc
-  src/paper_table.cc
 )
 target_include_directories(jointlimits_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -1,7 +1,7 @@
-// The paper's lookup table, as written: the baseline the exact path is
-// measured against.
-#ifndef JOINTLIMITS_CORE_PAPER_TABLE_H_
-#define JOINTLIMITS_CORE_PAPER_TABLE_H_
+// The paper's lookup table, as written: the baseline the benchmark measures
+// the exact path against (not part of the product's library).
+#ifndef JOINTLIMITS_BENCH_PAPER_TABLE_H_
+#define JOINTLIMITS_BENCH_PAPER_TABLE_H_
 
 #include <cstddef>
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include "absl/status/statusor.h"
 #include "jointlimits/core/limit_spec.h"
 
-namespace jointlimits {
+namespace jointlimits::bench {
 
 /// f(alpha), the polar angle in degrees at which the half-meridian at azimuth
 /// `alpha_deg` meets the swing boundary, in double precision (180 for none).
@@ -48,6 +48,6 @@ class PaperTable {
   float twist_min_rad_ = 0, twist_max_rad_ = 0;
 };
 
-}  // namespace jointlimits
+}  // namespace jointlimits::bench
 
-#endif  // JOINTLIMITS_CORE_PAPER_TABLE_H_
+#endif  // JOINTLIMITS_BENCH_PAPER_TABLE_H_

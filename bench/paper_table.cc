@@ -1,13 +1,13 @@
-#include "jointlimits/core/paper_table.h"
+#include "paper_table.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
 
-#include "validate.h"
+#include "jointlimits/core/compiled_limit_set.h"
 
-namespace jointlimits {
+namespace jointlimits::bench {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -54,7 +54,11 @@ double ExactBoundaryPolarDeg(const SwingLimit& swing, double alpha_deg) {
 
 absl::StatusOr<PaperTable> PaperTable::Build(const JointLimitSpec& joint,
                                              int bins) {
-  if (absl::Status s = internal::ValidateJoint(joint); !s.ok()) return s;
+  // The product's validation: the same limits as the exact path accepts.
+  LimitSetSpec one;
+  one.name = "paper_table";
+  one.joints.push_back(joint);
+  if (auto set = CompiledLimitSet::Compile(one); !set.ok()) return set.status();
   if (bins < 4) return absl::InvalidArgumentError("bins: must be >= 4");
   PaperTable t;
   t.swing_ = joint.swing;
@@ -148,4 +152,4 @@ void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
   }
 }
 
-}  // namespace jointlimits
+}  // namespace jointlimits::bench
