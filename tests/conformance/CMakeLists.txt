@@ -18,11 +18,18 @@ target_compile_definitions(jointlimits_vector_tests
 gtest_discover_tests(jointlimits_vector_tests DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS "conformance")
 
-# The committed vectors are what the reference writes today, byte for byte.
+# The committed vectors are what the reference writes today: structure
+# exactly, expected angles to within 1e-6 deg (another CPU's rounding; the
+# reasoning is in make_vectors.py). The comparison's own tests follow.
 add_test(NAME conformance.vectors_up_to_date
   COMMAND ${_jl_py} ${PROJECT_SOURCE_DIR}/tests/reference/make_vectors.py --check)
 set_tests_properties(conformance.vectors_up_to_date PROPERTIES
   LABELS "conformance" TIMEOUT 600 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;JOINTLIMITS_METRICS_LISTEN=off")
+add_test(NAME conformance.vectors_check_selftest
+  COMMAND ${_jl_py} -m pytest -q -p no:cacheprovider
+          ${PROJECT_SOURCE_DIR}/tests/reference/test_make_vectors.py)
+set_tests_properties(conformance.vectors_check_selftest PROPERTIES
+  LABELS "conformance" TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;JOINTLIMITS_METRICS_LISTEN=off")
 
 # The reference's own hand-computed checks.
 add_test(NAME conformance.reference_selftest

@@ -271,6 +271,43 @@ def _ellipse_point(a, b, alpha_deg):
     return (math.sin(f) * math.cos(al), math.sin(f) * math.sin(al), math.cos(f))
 
 
+def _ellipse_slope(a, b, p, alpha_deg):
+    """d(p . c)/d(alpha) for c = _ellipse_point(a, b, alpha), per radian:
+    zero where the geodesic distance from p to the curve is stationary.
+    f = a b / H, H = hypot(b cos al, a sin al), dH/dal = (a^2 - b^2) sin al
+    cos al / H; c' = (f' cos f cos al - sin f sin al, f' cos f sin al +
+    sin f cos al, -f' sin f)."""
+    al = math.radians(alpha_deg)
+    ca, sa = math.cos(al), math.sin(al)
+    h = math.hypot(b * ca, a * sa)
+    f = math.radians(a * b / h)
+    df = -math.radians(a * b * (a * a - b * b) * sa * ca / h ** 3)
+    sf, cf = math.sin(f), math.cos(f)
+    return (float(p[0]) * (df * cf * ca - sf * sa) +
+            float(p[1]) * (df * cf * sa + sf * ca) - float(p[2]) * df * sf)
+
+
+def _ellipse_polish(a, b, p, alpha_deg, width_deg=1e-3):
+    """The golden section resolves a flat minimum only to about sqrt(eps)
+    of its bracket (1e-6 deg of boundary, more than rounding noise between
+    machines); the distance's stationary point is a simple root of the
+    slope, which bisection finds to the last bits. Kept as found when the
+    slope does not change sign across alpha +- width_deg (a degenerate
+    minimum, where every point is as good)."""
+    lo, hi = alpha_deg - width_deg, alpha_deg + width_deg
+    s_lo, s_hi = _ellipse_slope(a, b, p, lo), _ellipse_slope(a, b, p, hi)
+    if not (s_lo > 0.0 > s_hi):
+        return alpha_deg
+    while True:
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            return mid
+        if _ellipse_slope(a, b, p, mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+
+
 def _golden_min(fn, lo, hi, iters=80):
     g = (math.sqrt(5.0) - 1.0) / 2.0
     x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
@@ -327,7 +364,7 @@ def _ellipse_candidates(a, b, p):
     for k in idx:
         lo = al[k - 2] - (360.0 if k < 2 else 0.0)
         hi = al[(k + 2) % m] + (360.0 if k + 2 >= m else 0.0)
-        best = _golden_min(d_of, lo, hi)
+        best = _ellipse_polish(a, b, p, _golden_min(d_of, lo, hi))
         c = np.array(_ellipse_point(a, b, best))
         out_d.append(math.degrees(d_of(best)))
         out_p.append(c)

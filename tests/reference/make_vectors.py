@@ -4,10 +4,13 @@
 Usage: make_vectors.py [--out DIR]   write (default: tests/vectors)
        make_vectors.py --check         regenerate into a temporary directory
                                        and compare with tests/vectors
+       make_vectors.py --compare A B   compare two directories of vectors
 
 Deterministic: every case draws from its own seeded generator, and numbers
-are printed in a fixed format, so re-running reproduces the files byte for
-byte (a ctest checks it). The format is described in tests/vectors/README.md.
+are printed in a fixed format, so re-running on the same machine reproduces
+the files byte for byte. Another CPU may move the expected angles by
+rounding, so --check (a ctest) compares those to within REGEN_TOL_DEG and
+everything else exactly. The format is described in tests/vectors/README.md.
 """
 
 from __future__ import annotations
@@ -627,24 +630,123 @@ def write(out_dir):
           f"in {out_dir}")
 
 
-def check(committed):
-    """0 when regenerating reproduces `committed` byte for byte."""
-    with tempfile.TemporaryDirectory(prefix="jointlimits-vectors-") as tmp:
-        fresh = Path(tmp)
-        write(fresh)
-        new = {p.name: p.read_bytes() for p in fresh.glob("*.json")}
-        old = {p.name: p.read_bytes() for p in committed.glob("*.json")}
-    bad = sorted(n for n in set(new) | set(old) if new.get(n) != old.get(n))
-    for n in bad:
-        state = ("missing" if n not in old else "stale" if n in new
-                 else "not generated any more")
-        print(f"{committed / n}: {state}")
+# -- the staleness check ---------------------------------------------------------------
+
+# Regenerating on another machine moves the reference's double-precision
+# answers by rounding only: numpy picks SIMD kernels by CPU (on AVX-512 its
+# sin, cos and arctan2 are other polynomials) and OpenBLAS picks its dot
+# kernels by CPU, a few ulps apart; every answer is a well-conditioned
+# function of those (the ellipse NEAREST point too: a simple root, found by
+# bisection), so it moves by about 1e-12 deg. `--check` therefore compares the
+# expected excess angles and clamped rotations to within REGEN_TOL_DEG, 1e-6
+# deg: 1 % of the 1e-4 deg the consumers are held to, so any change of the
+# reference that a consumer could notice is caught, and a million times what
+# rounding moves. On top of it comes the quantum of the printed number (9
+# significant digits: 1e-6 deg for an excess above 100 deg), by which a
+# rounding flip of the last digit changes it. Everything else compares
+# exactly: case names, counts, inputs, options, status bytes, flags, the
+# indices of loose tolerances; the loose tolerances' values (4 s rounded up
+# to 2 significant digits) to within one step of that rounding.
+REGEN_TOL_DEG = 1e-6
+TOLERANT = ("swing_excess_deg", "twist_excess_deg", "rotations")
+
+
+def print_quantum(v):
+    """The spacing of f64_json's 9 significant digits at |v|."""
+    v = abs(float(v))
+    return 0.0 if v == 0.0 else 10.0 ** (math.floor(math.log10(v)) - 8)
+
+
+def compare_case(old, new):
+    """Differences between two parsed vector files: (problems, largest
+    deviation in degrees seen in the tolerant fields)."""
+    problems, worst = [], 0.0
+    if set(old) != set(new):
+        problems.append(f"keys differ: {sorted(set(old) ^ set(new))}")
+        return problems, worst
+    for key in sorted(old):
+        a, b = old[key], new[key]
+        if key == "expected":
+            if set(a) != set(b):
+                problems.append(f"expected: keys differ: {sorted(set(a) ^ set(b))}")
+                continue
+            for k in sorted(a):
+                if k not in TOLERANT:
+                    if a[k] != b[k]:
+                        diff = [i for i, (x, y) in enumerate(zip(a[k], b[k])) if x != y]
+                        problems.append(f"expected.{k} differs" + (
+                            f" (length {len(a[k])} vs {len(b[k])})" if len(a[k]) != len(b[k])
+                            else f" at {diff[:5]}"))
+                    continue
+                if len(a[k]) != len(b[k]):
+                    problems.append(f"expected.{k}: length {len(a[k])} vs {len(b[k])}")
+                    continue
+                if k == "rotations":
+                    for i in range(0, len(a[k]), 4):
+                        qa, qb = np.array(a[k][i:i + 4]), np.array(b[k][i:i + 4])
+                        dev = jlref.rotation_angle(qa, qb)
+                        quantum = math.degrees(2.0 * math.hypot(
+                            *[max(print_quantum(x), print_quantum(y)) for x, y in zip(qa, qb)]))
+                        worst = max(worst, dev)
+                        if not dev <= REGEN_TOL_DEG + quantum:
+                            problems.append(f"expected.rotations[{i // 4}] moved by {dev:.3g} deg "
+                                            f"(allowed {REGEN_TOL_DEG + quantum:.3g})")
+                else:
+                    for i, (x, y) in enumerate(zip(a[k], b[k])):
+                        dev = abs(x - y)
+                        allowed = REGEN_TOL_DEG + max(print_quantum(x), print_quantum(y))
+                        worst = max(worst, dev)
+                        if not dev <= allowed:
+                            problems.append(f"expected.{k}[{i}] moved by {dev:.3g} deg "
+                                            f"(allowed {allowed:.3g})")
+        elif key == "loose_tol_deg":
+            if set(a) != set(b):
+                problems.append(f"loose_tol_deg: indices differ: {sorted(set(a) ^ set(b))}")
+                continue
+            for i in sorted(a, key=int):
+                step = 10.0 ** (math.floor(math.log10(max(a[i], b[i]))) - 1)
+                if not abs(a[i] - b[i]) <= step * (1 + 1e-9):
+                    problems.append(f"loose_tol_deg[{i}]: {a[i]} vs {b[i]}")
+        elif a != b:
+            problems.append(f"{key} differs")
+    return problems, worst
+
+
+def compare_dirs(committed, fresh, limit=10):
+    """0 when every vector file of `fresh` matches `committed` (the rules
+    above); prints what differs."""
+    old = {p.name: p for p in committed.glob("*.json")}
+    new = {p.name: p for p in fresh.glob("*.json")}
+    bad, worst, identical = [], 0.0, 0
+    for n in sorted(set(new) | set(old)):
+        if n not in old or n not in new:
+            print(f"{committed / n}: {'missing' if n not in old else 'not generated any more'}")
+            bad.append(n)
+            continue
+        text_old, text_new = old[n].read_bytes(), new[n].read_bytes()
+        if text_old == text_new:
+            identical += 1
+            continue
+        problems, dev = compare_case(json.loads(text_old), json.loads(text_new))
+        worst = max(worst, dev)
+        if problems:
+            bad.append(n)
+            print(f"{committed / n}: stale: " + "; ".join(problems[:limit]) +
+                  (f"; and {len(problems) - limit} more" if len(problems) > limit else ""))
     if bad:
         print(f"{len(bad)} vector files differ: run {Path(__file__).name} and "
               "commit tests/vectors")
         return 1
-    print(f"{len(new)} vector files up to date")
+    print(f"{len(new)} vector files up to date ({identical} byte for byte; the "
+          f"others within {REGEN_TOL_DEG:g} deg, largest deviation {worst:.3g} deg)")
     return 0
+
+
+def check(committed):
+    """0 when regenerating reproduces `committed` (compare_dirs)."""
+    with tempfile.TemporaryDirectory(prefix="jointlimits-vectors-") as tmp:
+        write(Path(tmp))
+        return compare_dirs(committed, Path(tmp))
 
 
 def main():
@@ -652,7 +754,11 @@ def main():
     ap.add_argument("--out", type=Path, default=REPO / "tests" / "vectors")
     ap.add_argument("--check", action="store_true",
                     help="compare a fresh run with --out instead of writing")
+    ap.add_argument("--compare", nargs=2, type=Path, metavar=("COMMITTED", "FRESH"),
+                    help="compare two directories of vector files")
     args = ap.parse_args()
+    if args.compare:
+        return compare_dirs(*args.compare)
     if args.check:
         return check(args.out)
     write(args.out)

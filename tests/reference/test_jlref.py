@@ -180,6 +180,35 @@ def test_nearest_boundary_point_beats_brute_force(kind):
                        jlref.boundary_polar(j, jlref.azimuth_of(pts[0]))) < 1e-6
 
 
+def test_ellipse_nearest_point_is_exact_to_rounding():
+    """The nearest ellipse point sits where the distance is stationary to
+    far better than the vectors' comparison needs (1e-6 deg): the vertex of
+    the parabola through the distances at alpha and alpha +- 3e-4 deg (its
+    own error, cubic term and rounding, is below 1e-8 deg) is within 1e-7
+    deg of it (a golden section alone is 3e-6 deg off)."""
+    rng = np.random.default_rng(8)
+    worst = 0.0
+    for _ in range(8):
+        a, b = rng.uniform(3, 170, size=2)
+        for _ in range(10):
+            p = rng.normal(size=3)
+            p /= np.linalg.norm(p)
+            dist, pts = jlref.boundary_candidates(ellipse(a, b), p)
+            alpha = jlref.azimuth_of(pts[0])
+
+            def d(al):
+                return math.radians(jlref.angle_between(
+                    p, np.array(jlref._ellipse_point(a, b, al))))
+            h = 3e-4
+            dm, d0, dp = d(alpha - h), d(alpha), d(alpha + h)
+            curv = dp - 2 * d0 + dm
+            if curv < 1e-12:  # a flat minimum: the vertex is ill-defined
+                continue
+            vertex = alpha - 0.5 * h * (dp - dm) / curv
+            worst = max(worst, abs(vertex - alpha))
+    assert worst < 1e-7, worst
+
+
 def test_circle_nearest_is_radial():
     j = ellipse(30, 30)
     for alpha in (10.3, 100.0, -77.0):
