@@ -5,6 +5,11 @@
 
 #include "CLI/CLI.hpp"
 #include "absl/status/status.h"
+#include "absl/strings/escaping.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "jointlimits/core/compiled_limit_set.h"
 #include "server/transport.h"
 
 namespace jointlimits::server {
@@ -41,6 +46,24 @@ std::optional<int> ParseFlags(int argc, char** argv, ServerFlags* flags) {
                  "before cancelling them, in seconds")
       ->envname("JOINTLIMITS_SHUTDOWN_TIMEOUT_S")
       ->check(CLI::Range(0.0, 600.0))
+      ->capture_default_str();
+  app.add_option("--simd", flags->simd,
+                 absl::StrCat("cap the SIMD instruction set: the kernel uses "
+                              "the best this CPU has up to it (",
+                              absl::StrJoin(SimdCapNames(), ", "), ")"))
+      ->envname("JOINTLIMITS_SIMD")
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            for (const std::string& name : SimdCapNames()) {
+              if (absl::EqualsIgnoreCase(value, name)) return "";
+            }
+            return absl::StrCat("unknown SIMD target \"",
+                                absl::CHexEscape(value),
+                                "\" (from --simd or JOINTLIMITS_SIMD): must be "
+                                "one of ",
+                                absl::StrJoin(SimdCapNames(), ", "));
+          },
+          "TARGET"))
       ->capture_default_str();
 
   CLI::Option* cert =

@@ -29,6 +29,10 @@ struct ServerFlags {
   /// `--shutdown-timeout-s`, JOINTLIMITS_SHUTDOWN_TIMEOUT_S: how long a drain
   /// waits for in-flight calls before cancelling them.
   double shutdown_timeout_s = 5.0;
+  /// `--simd`, JOINTLIMITS_SIMD: the best SIMD instruction set the kernel
+  /// may use (one of the core's SimdCapNames(): best, avx512, avx3, avx2,
+  /// sse4, ssse3, scalar); it uses the best one the CPU has up to that.
+  std::string simd = "best";
 
   /// `--tls-cert`, JOINTLIMITS_TLS_CERT: the server's certificate chain (PEM).
   /// With `--tls-key`, the server speaks only TLS.

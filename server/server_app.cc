@@ -16,6 +16,7 @@
 #include "absl/time/time.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
+#include "jointlimits/core/compiled_limit_set.h"
 #include "server/auth.h"
 #include "server/catalog.h"
 #include "server/constraints_service.h"
@@ -92,6 +93,16 @@ void ConfigureLogging(absl::string_view level) {
 }
 
 int RunServer(const ServerFlags& flags) {
+  // The SIMD cap: validated by the flag parser; the best target of this CPU
+  // first, for the log line.
+  SetSimdCap("best").IgnoreError();
+  const std::string best = ActiveSimdTarget();
+  if (absl::Status s = SetSimdCap(flags.simd); !s.ok()) {
+    spdlog::critical("--simd: {}", s.message());
+    return 2;
+  }
+  spdlog::info("SIMD: evaluating with {} (--simd {}; best on this CPU: {})",
+               ActiveSimdTarget(), SimdCap(), best);
   absl::StatusOr<ListenCredentials> credentials = MakeListenCredentials(flags);
   if (!credentials.ok()) {
     spdlog::critical("cannot set up TLS: {}", credentials.status().message());

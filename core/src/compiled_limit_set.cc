@@ -3,6 +3,10 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "absl/strings/escaping.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "compile.h"
 #include "compiled_data.h"
 #include "hwy/targets.h"
@@ -75,17 +79,79 @@ void ApplyTargets() {
   hwy::SetSupportedTargetsForTest(forced);
 }
 
+/// A cap name and the Highway target it stops at (0: none). On x86 a lower
+/// target bit is a better target, so the cap disables every bit below its
+/// own; "scalar" stops at EMU128, which disables every x86 target and leaves
+/// the portable one (HWY_SCALAR or HWY_EMU128, whichever is built).
+struct Cap {
+  const char* name;
+  int64_t target;
+};
+constexpr Cap kCaps[] = {
+    {"best", 0},
+    {"avx512", HWY_AVX3},
+    {"avx3", HWY_AVX3},
+    {"avx2", HWY_AVX2},
+    {"sse4", HWY_SSE4},
+    {"ssse3", HWY_SSSE3},
+    {"scalar", HWY_EMU128},
+};
+
+const Cap*& CurrentCap() {
+  static const Cap* cap = &kCaps[0];
+  return cap;
+}
+
+absl::Status& EnvironmentStatus() {
+  static absl::Status* status = new absl::Status();
+  return *status;
+}
+
 struct EnvInit {
   EnvInit() {
     const char* v = std::getenv("JOINTLIMITS_FORCE_SCALAR");
     if (v != nullptr && v[0] != '\0' && std::strcmp(v, "0") != 0) {
       SetSimdMode(SimdMode::kScalar);
     }
+    const char* cap = std::getenv("JOINTLIMITS_SIMD");
+    if (cap != nullptr && cap[0] != '\0') {
+      if (absl::Status s = SetSimdCap(cap); !s.ok()) {
+        EnvironmentStatus() = absl::InvalidArgumentError(
+            absl::StrCat("JOINTLIMITS_SIMD=", cap, ": ", s.message()));
+      }
+    }
   }
 };
 const EnvInit env_init;
 
 }  // namespace
+
+absl::Status SetSimdCap(absl::string_view cap) {
+  for (const Cap& c : kCaps) {
+    if (absl::EqualsIgnoreCase(cap, c.name)) {
+      CurrentCap() = &c;
+      hwy::DisableTargets(c.target == 0 ? 0 : c.target - 1);
+      ApplyTargets();
+      return absl::OkStatus();
+    }
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown SIMD target \"", absl::CHexEscape(cap),
+                   "\": must be one of ", absl::StrJoin(SimdCapNames(), ", ")));
+}
+
+const char* SimdCap() { return CurrentCap()->name; }
+
+const std::vector<std::string>& SimdCapNames() {
+  static const std::vector<std::string>* names = [] {
+    auto* v = new std::vector<std::string>();
+    for (const Cap& c : kCaps) v->push_back(c.name);
+    return v;
+  }();
+  return *names;
+}
+
+absl::Status SimdEnvironmentStatus() { return EnvironmentStatus(); }
 
 void SetSimdMode(SimdMode mode) {
   // The portable one-lane target: HWY_SCALAR or HWY_EMU128, whichever is built.

@@ -216,6 +216,62 @@ def test_command_line(args, code):
     assert r.returncode == code, r
 
 
+# Highway's x86 targets, best first, and the one each --simd cap stops at.
+SIMD_ORDER = ["AVX3_DL", "AVX3", "AVX2", "SSE4", "SSSE3", "EMU128", "SCALAR"]
+SIMD_CAP_STOP = {"avx512": "AVX3", "avx3": "AVX3", "avx2": "AVX2",
+                 "sse4": "SSE4", "ssse3": "SSSE3", "scalar": "EMU128"}
+
+
+def simd_line(server):
+    """(target, cap, best) from the start-up line "SIMD: evaluating with T
+    (--simd C; best on this CPU: B)"."""
+    line = next(l for l in server.started_log().splitlines() if " SIMD: " in l)
+    words = line.replace("(", " ").replace(")", " ").replace(";", " ").split()
+    return (words[words.index("with") + 1], words[words.index("--simd") + 1],
+            words[-1])
+
+
+@pytest.mark.parametrize("args, env, cap", [
+    ([], {}, "best"), (["--simd", "avx2"], {}, "avx2"),
+    (["--simd", "SSE4"], {}, "sse4"), (["--simd", "scalar"], {}, "scalar"),
+    ([], {"JOINTLIMITS_SIMD": "ssse3"}, "ssse3"),
+    (["--simd", "avx2"], {"JOINTLIMITS_SIMD": "scalar"}, "avx2")])
+def test_simd_cap_is_honoured_and_logged(make_server, args, env, cap):
+    base = {k: v for k, v in os.environ.items() if k != "JOINTLIMITS_SIMD"}
+    s = make_server(args=args, env=dict(base, **env))
+    target, logged_cap, best = simd_line(s)
+    assert logged_cap == cap
+    assert best in SIMD_ORDER and target in SIMD_ORDER
+    if cap == "best":
+        assert target == best
+    elif cap == "scalar":
+        assert target in ("EMU128", "SCALAR")
+    else:  # the best target not above the cap
+        stop = SIMD_ORDER.index(SIMD_CAP_STOP[cap])
+        assert target == SIMD_ORDER[max(stop, SIMD_ORDER.index(best))]
+    # And evaluates: 90 deg about x takes +z to -y, 10 deg beyond the 80 deg
+    # half angle toward y of a 40 x 80 ellipse.
+    put(s, jlserver.limit_set("simd", [jlserver.ellipse_joint("j", 40, 80)]))
+    h = 0.5 ** 0.5
+    r = s.constraints().Evaluate(batch(1, "simd", [[(h, 0, 0, h)], [IDENTITY]],
+                                       report_excess=True), timeout=10)
+    assert list(r.status) == [1, 0]
+    assert r.swing_excess_deg[0] == pytest.approx(10, abs=1e-4)
+
+
+@pytest.mark.parametrize("args, env, bad", [
+    (["--simd", "avx9"], {}, "avx9"), (["--simd", ""], {}, ""),
+    ([], {"JOINTLIMITS_SIMD": "AVX-2"}, "AVX-2")])
+def test_simd_flag_rejects_unknown_targets(tmp_path, args, env, bad):
+    r = subprocess.run([jlserver.SERVER_BIN, "--data-dir", str(tmp_path)] + args,
+                       env=dict(os.environ, **env), capture_output=True,
+                       text=True, timeout=10)
+    assert r.returncode == 2, r
+    assert f'--simd: unknown SIMD target "{bad}"' in r.stderr, r.stderr
+    assert "JOINTLIMITS_SIMD" in r.stderr
+    assert "best, avx512, avx3, avx2, sse4, ssse3, scalar" in r.stderr
+
+
 def test_busy_port_fails_to_start(server, tmp_path):
     r = subprocess.run([jlserver.SERVER_BIN, "--listen", server.address,
                         "--data-dir", str(tmp_path / "other")],

@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "jointlimits/core/evaluate.h"
 #include "jointlimits/core/limit_spec.h"
 
@@ -59,6 +61,27 @@ class CompiledLimitSet {
 /// JOINTLIMITS_FORCE_SCALAR is set to a non-empty value other than "0").
 enum class SimdMode { kBest, kScalar };
 void SetSimdMode(SimdMode mode);
+
+/// Caps the instruction set: from then on Evaluate uses the best target that
+/// this CPU supports, this binary has and is not above `cap`, one of
+/// SimdCapNames() (case-insensitive): "avx512" (or "avx3", Highway's name),
+/// "avx2", "sse4", "ssse3", "scalar" (the portable one-lane path), or "best"
+/// (no cap). An unknown name is INVALID_ARGUMENT listing the names, and the
+/// cap stays as it was. The cap holds under SetSimdMode and ForceSimdTarget,
+/// and AvailableSimdTargets() lists only targets at or below it, so a capped
+/// process behaves as on a CPU without the targets above. The environment
+/// variable JOINTLIMITS_SIMD sets it at start-up (SimdEnvironmentStatus()
+/// says whether its value was known). Call it before evaluating, as
+/// SetSimdMode.
+absl::Status SetSimdCap(absl::string_view cap);
+/// The current cap, lowercase, as SimdCapNames() spells it ("best": none).
+const char* SimdCap();
+/// The names SetSimdCap takes, from no cap down to scalar.
+const std::vector<std::string>& SimdCapNames();
+/// OK when JOINTLIMITS_SIMD is unset, empty or was applied at start-up;
+/// INVALID_ARGUMENT naming the variable and its value when it is unknown
+/// (then no cap applies).
+absl::Status SimdEnvironmentStatus();
 
 /// Name of the instruction set Evaluate currently uses, e.g. "AVX3", "EMU128".
 const char* ActiveSimdTarget();
