@@ -207,24 +207,38 @@ def test_each_batch_sees_one_version_during_reloads(ro, sets_dir):
             write(sets_dir / "narrow.json", set_json(half))
             time.sleep(0.15)
 
+    # The stream goes on until its answers have seen three versions (however
+    # fast or slow this machine runs the batches and the reloads), at most
+    # 16 batches ahead of the answers; 60 s without them is a failure.
+    versions = set()
+    answered = [0]
+
+    def requests():
+        deadline = time.monotonic() + 60
+        i = 0
+        while len(versions) < 3 and time.monotonic() < deadline:
+            if i - answered[0] >= 16:
+                time.sleep(0.001)
+                continue
+            yield batch(i, "narrow", [[q]] * 64)
+            i += 1
+
     writer = threading.Thread(target=flip)
     writer.start()
+    last = 0
     try:
-        reqs = (batch(i, "narrow", [[q]] * 64) for i in range(1500))
-        results = list(ro.constraints().Stream(reqs, timeout=120))
+        for r in ro.constraints().Stream(requests(), timeout=120):
+            assert not r.HasField("error"), r.error
+            v = r.limit_set_version
+            assert v >= last
+            last = v
+            want = SWING_OUTSIDE if v % 2 == 1 else 0
+            assert status_bytes(r).tolist() == [want] * 64, (r.seq, v)
+            versions.add(v)
+            answered[0] += 1
     finally:
         stop.set()
         writer.join()
-    versions = set()
-    last = 0
-    for r in results:
-        assert not r.HasField("error"), r.error
-        v = r.limit_set_version
-        assert v >= last
-        last = v
-        versions.add(v)
-        want = SWING_OUTSIDE if v % 2 == 1 else 0
-        assert status_bytes(r).tolist() == [want] * 64, (r.seq, v)
     assert len(versions) >= 3, versions
 
 
