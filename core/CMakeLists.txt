@@ -7,6 +7,8 @@ add_library(jointlimits_core
   src/kernel_check.cc
   src/kernel_clamp.cc
   src/nearest.cc
+  src/speed_filter.cc
+  src/speed_rule.cc
   src/validate.cc
 )
 target_include_directories(jointlimits_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -29,5 +31,5 @@ add_subdirectory(reference)
 # gigabytes, and gathers/intrinsics are not instrumented by ASan anyway. The
 # fuzzers still check every output of the kernel (fuzz/fuzz_support.h).
 if(JOINTLIMITS_BUILD_FUZZ)
-  set_source_files_properties(src/kernel_any.cc src/kernel_check.cc src/kernel_clamp.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+  set_source_files_properties(src/kernel_any.cc src/kernel_check.cc src/kernel_clamp.cc src/speed_filter.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
 endif()

@@ -95,6 +95,10 @@ struct CompiledData {
   std::vector<PolygonGeometry> polygons;  ///< per joint (empty if none)
   /// Ellipse half angles in radians per joint (0 if none).
   std::vector<float> ellipse_a, ellipse_b;
+  /// The speed rule: max_speed_deg_s per joint (0: none), and whether any
+  /// joint has one.
+  std::vector<double> max_speed_deg_s;
+  bool any_speed_limit = false;
 };
 
 }  // namespace jointlimits::internal

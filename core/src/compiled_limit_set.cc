@@ -10,7 +10,9 @@
 #include "compile.h"
 #include "compiled_data.h"
 #include "hwy/targets.h"
+#include "jointlimits/core/speed.h"
 #include "kernel.h"
+#include "speed_rule.h"
 #include "validate.h"
 
 namespace jointlimits {
@@ -27,6 +29,10 @@ CompiledLimitSet::Compile(const LimitSetSpec& spec) {
     set->joint_names_.push_back(j.joint);
   set->spec_ = spec;
   set->data_ = internal::BuildTables(spec);
+  for (const JointLimitSpec& j : spec.joints) {
+    set->data_->max_speed_deg_s.push_back(j.max_speed_deg_s);
+    if (j.max_speed_deg_s > 0.0) set->data_->any_speed_limit = true;
+  }
   return std::shared_ptr<const CompiledLimitSet>(std::move(set));
 }
 
@@ -35,9 +41,23 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
   const size_t J = joint_count();
   const size_t count = in.frame_count * J;
   if (count == 0 || in.rotations == nullptr || out.status == nullptr) return 0;
+  const bool speed = in.speed != nullptr &&
+                     in.speed->frame_time_us != nullptr &&
+                     in.speed->history != nullptr;
+  // The speed rule checks each frame's input against the previous frame's
+  // result: an in-place clamp would overwrite inputs it has yet to check, so
+  // then it clamps frame by frame itself.
+  const bool clamp_each_frame =
+      speed && out.clamped != nullptr && out.clamped == in.rotations;
   internal::EvaluateDispatch(*data_, in.rotations, count, in.projection,
                              out.status, out.swing_excess_deg,
-                             out.twist_excess_deg, out.clamped);
+                             out.twist_excess_deg,
+                             clamp_each_frame ? nullptr : out.clamped);
+  if (speed) {
+    internal::ApplySpeedRule(*data_, in, out, clamp_each_frame);
+  } else if (out.speed_excess_deg_s != nullptr) {
+    std::memset(out.speed_excess_deg_s, 0, count * sizeof(float));
+  }
   uint32_t violating = 0;
   if (J == 1) {
     for (size_t f = 0; f < count; ++f)

@@ -158,6 +158,14 @@ absl::Status ValidateJoint(const JointLimitSpec& j) {
   if (j.twist.has_value()) {
     if (auto s = CheckTwist(j.joint, *j.twist); !s.ok()) return s;
   }
+  if (!std::isfinite(j.max_speed_deg_s)) {
+    return JointError(j.joint, "max_speed_deg_s is not finite");
+  }
+  if (j.max_speed_deg_s < 0.0) {
+    return JointError(
+        j.joint, absl::StrCat("max_speed_deg_s is ", Deg(j.max_speed_deg_s),
+                              ", must be >= 0 (0: no speed limit)"));
+  }
   return absl::OkStatus();
 }
 

@@ -17,6 +17,7 @@ if(TARGET jointlimits_core)
     fast_path_test.cc
     property_test.cc
     simd_cap_test.cc
+    speed_test.cc
     test_support.cc
   )
   target_link_libraries(jointlimits_core_tests

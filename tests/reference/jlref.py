@@ -26,6 +26,7 @@ SWING_OUTSIDE = 1
 TWIST_OUTSIDE = 2
 RENORMALIZED = 4
 INVALID_INPUT = 8
+TOO_FAST = 16   # bit 4: faster than max_speed_deg_s since the previous frame
 
 NORM_TOLERANCE = 1e-3  # |norm - 1| above this: renormalized (bit 2)
 MIN_NORM = 1e-6        # norm below this (or non-finite): invalid (bit 3)
@@ -149,6 +150,7 @@ class Joint:
     vertices: list = field(default_factory=list)  # [(polar_deg, azimuth_deg)]
     ellipse: tuple = (0.0, 0.0)  # (half_angle_x_deg, half_angle_y_deg)
     twist: Optional[tuple] = None  # (min_deg, max_deg) or None: unlimited
+    max_speed: float = 0.0  # max_speed_deg_s; 0: no speed limit
 
     # The frames as unit quaternions (the wire carries float32 values).
     def P(self):
@@ -183,6 +185,7 @@ class Joint:
             t = j["twist"]
             out.twist = (_float(_get(t, "minDeg", "min_deg", 0.0)),
                          _float(_get(t, "maxDeg", "max_deg", 0.0)))
+        out.max_speed = _float(_get(j, "maxSpeedDegS", "max_speed_deg_s", 0.0))
         return out
 
     def twist_limited(self):
@@ -518,3 +521,94 @@ def evaluate(joint, q, projection=RADIAL, margins=True):
             out = -out  # the input's hemisphere
         res.clamped = out
     return res
+
+
+# -- the speed rule ------------------------------------------------------------------
+#
+# Per subject, the previous frame's result rotation of each joint (the clamped
+# one when the batch clamps, else the input) and its time. The speed of joint
+# j at frame f is rotation_angle(q_prev, q_f) (2 acos |<q_prev^, q_f^>|) over
+# the time since the previous frame; too fast when above max_speed. No verdict
+# for a subject's first frame, after a gap over max_gap_us, or when either
+# rotation is invalid input. With clamp, a too-fast joint is first turned from
+# q_prev toward q_f by the allowed angle (slerp on the shorter arc), then
+# clamped into its pose limits, and returned in the input's hemisphere.
+
+@dataclass
+class History:
+    """One subject's history: per joint (rotation, invalid) and the time."""
+    rotations: list
+    invalid: list
+    time_us: int
+
+
+@dataclass
+class SpeedResult:
+    """One (frame, joint) under the speed rule: the pose Result of the input
+    (status with TOO_FAST added, clamped after the speed rule) and speed
+    figures (theta_deg/allowed_deg: nan without a verdict)."""
+    pose: Result
+    speed_excess: float = 0.0
+    theta_deg: float = math.nan
+    allowed_deg: float = math.nan
+    result_rotation: Optional[np.ndarray] = None  # what the history keeps
+    target: Optional[np.ndarray] = None  # the slerped rotation, when clamped
+
+
+def slerp_toward(a, b, angle_deg):
+    """The rotation angle_deg from unit a toward unit b on the shorter arc
+    (angle_deg below their angle): sin((1-u) O) / sin O a + sin(u O) /
+    sin O b, O the half angle, u = angle / their angle."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if float(np.dot(a, b)) < 0.0:
+        b = -b
+    theta = rotation_angle(a, b)
+    om = math.radians(theta) / 2.0
+    u = angle_deg / theta
+    return (math.sin((1.0 - u) * om) * a + math.sin(u * om) * b) / math.sin(om)
+
+
+def evaluate_frames(joints, frames, times, history, projection=RADIAL,
+                    clamp=True, max_gap_us=250000, margins=True):
+    """One batch of frames (frames x joints input quaternions) with its
+    timestamps, for one subject whose History is `history` (None: none yet).
+    Returns (per frame a list of SpeedResult, the new History)."""
+    out = []
+    for f, frame in enumerate(frames):
+        row = []
+        now = int(times[f])
+        dt = None if history is None else now - history.time_us
+        verdict = dt is not None and 0 < dt <= max_gap_us
+        new_rot, new_inv = [], []
+        for j, (joint, q) in enumerate(zip(joints, frame)):
+            q = np.asarray(q, float)
+            r = evaluate(joint, q, projection, margins=margins)
+            sr = SpeedResult(pose=r)
+            invalid = bool(r.status & INVALID_INPUT)
+            if (verdict and joint.max_speed > 0 and not invalid and
+                    not history.invalid[j]):
+                prev = qnormalize(history.rotations[j])
+                qn = qnormalize(q)
+                theta = rotation_angle(prev, qn)
+                allowed = joint.max_speed * dt * 1e-6
+                sr.theta_deg, sr.allowed_deg = theta, allowed
+                if theta > allowed:
+                    r.status |= TOO_FAST
+                    sr.speed_excess = theta / (dt * 1e-6) - joint.max_speed
+                    if clamp:
+                        target = slerp_toward(prev, qn, allowed)
+                        if float(np.dot(target, qn)) < 0.0:
+                            target = -target
+                        sr.target = target
+                        c = evaluate(joint, target, projection,
+                                     margins=False).clamped
+                        if float(np.dot(c, qn)) < 0.0:
+                            c = -c
+                        r.clamped = c
+            sr.result_rotation = r.clamped.copy() if clamp else q.copy()
+            new_rot.append(sr.result_rotation)
+            new_inv.append(invalid)
+            row.append(sr)
+        out.append(row)
+        history = History(new_rot, new_inv, now)
+    return out, history

@@ -255,3 +255,58 @@ def test_q_and_minus_q_agree():
         assert a.status == b.status
         assert a.swing_excess == pytest.approx(b.swing_excess, abs=1e-9)
         assert jlref.rotation_angle(a.clamped, b.clamped) < 1e-7
+
+
+# -- the speed rule --------------------------------------------------------------------
+
+def about_x(deg):
+    h = math.radians(deg) / 2
+    return [math.sin(h), 0.0, 0.0, math.cos(h)]
+
+
+def test_speed_rule_by_hand():
+    j = Joint(name="s", max_speed=600.0)  # 10 deg per 60 Hz frame
+    frames = [[about_x(0)], [about_x(5)], [about_x(95)], [about_x(95)]]
+    times = [0, 16667, 33334, 33334 + 250001]
+    out, h = jlref.evaluate_frames([j], frames, times, None, clamp=False)
+    assert [r[0].pose.status for r in out] == [0, 0, jlref.TOO_FAST, 0]
+    assert out[2][0].speed_excess == pytest.approx(90 / 0.016667 - 600)
+    assert out[1][0].theta_deg == pytest.approx(5)
+    assert math.isnan(out[3][0].theta_deg)  # after the gap: no verdict
+    assert h.time_us == times[-1]
+    # The history carries over to the next batch.
+    out, _ = jlref.evaluate_frames([j], [[about_x(150)]], [times[-1] + 10000],
+                                   h, clamp=False)
+    assert out[0][0].pose.status == jlref.TOO_FAST
+
+
+def test_speed_clamp_turns_by_the_allowed_angle_then_into_the_limits():
+    j = Joint(name="s", kind="ellipse", ellipse=(20.0, 20.0), max_speed=300.0)
+    frames = [[about_x(15)], [about_x(80)], [about_x(80)]]
+    out, h = jlref.evaluate_frames([j], frames, [0, 20000, 40000], None,
+                                   clamp=True)
+    # 6 deg allowed: 15 -> 21 deg, then the 20-degree boundary.
+    r = out[1][0]
+    assert r.pose.status == jlref.TOO_FAST | jlref.SWING_OUTSIDE
+    assert jlref.rotation_angle(r.target, about_x(21)) < 1e-9
+    assert jlref.rotation_angle(r.pose.clamped, about_x(20)) < 1e-9
+    # From 20 toward 80: 26 deg, the speed measured from the clamped result.
+    assert out[2][0].theta_deg == pytest.approx(60)
+    assert jlref.rotation_angle(out[2][0].pose.clamped, about_x(20)) < 1e-9
+
+
+def test_speed_slerp_takes_the_shorter_arc_and_invalid_inputs_have_no_verdict():
+    j = Joint(name="s", max_speed=100.0)
+    neg = [-c for c in about_x(170)]  # the same rotation as about_x(170)
+    out, h = jlref.evaluate_frames([j], [[about_x(0)], [neg]], [0, 100000],
+                                   None, clamp=True)
+    assert out[1][0].theta_deg == pytest.approx(170)
+    c = out[1][0].pose.clamped
+    assert jlref.rotation_angle(c, about_x(10)) < 1e-9
+    assert float(np.dot(c, neg)) > 0  # the input's hemisphere
+    nan = float("nan")
+    out, h = jlref.evaluate_frames(
+        [j], [[[nan, 0, 0, 1]], [about_x(90)], [about_x(0)]],
+        [200000, 210000, 220000], h, clamp=False)
+    assert [r[0].pose.status for r in out] == [jlref.INVALID_INPUT, 0,
+                                               jlref.TOO_FAST]

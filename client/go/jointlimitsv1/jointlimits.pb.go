@@ -395,7 +395,12 @@ type JointLimit struct {
 	//	*JointLimit_Ellipse
 	Swing isJointLimit_Swing `protobuf_oneof:"swing"`
 	// The twist range; unset means the twist is unlimited.
-	Twist         *TwistRange `protobuf:"bytes,6,opt,name=twist,proto3" json:"twist,omitempty"`
+	Twist *TwistRange `protobuf:"bytes,6,opt,name=twist,proto3" json:"twist,omitempty"`
+	// The joint's largest angular speed, in degrees per second: how fast its
+	// rotation may turn from one frame of a subject to the next (see
+	// FrameBatch.frame_time_us). 0 or unset: no speed limit. Must be finite
+	// and >= 0.
+	MaxSpeedDegS  float64 `protobuf:"fixed64,7,opt,name=max_speed_deg_s,json=maxSpeedDegS,proto3" json:"max_speed_deg_s,omitempty"`
 	unknownFields protoimpl.UnknownFields
 	sizeCache     protoimpl.SizeCache
 }
@@ -481,6 +486,13 @@ func (x *JointLimit) GetTwist() *TwistRange {
 		return x.Twist
 	}
 	return nil
+}
+
+func (x *JointLimit) GetMaxSpeedDegS() float64 {
+	if x != nil {
+		return x.MaxSpeedDegS
+	}
+	return 0
 }
 
 type isJointLimit_Swing interface {
@@ -926,8 +938,51 @@ type FrameBatch struct {
 	Clamp bool `protobuf:"varint,5,opt,name=clamp,proto3" json:"clamp,omitempty"`
 	// The projection used when clamping.
 	Projection Projection `protobuf:"varint,6,opt,name=projection,proto3,enum=jointlimits.v1.Projection" json:"projection,omitempty"`
-	// Also return the swing and twist excess per (frame, joint).
-	ReportExcess  bool `protobuf:"varint,7,opt,name=report_excess,json=reportExcess,proto3" json:"report_excess,omitempty"`
+	// Also return the swing and twist excess per (frame, joint), and the speed
+	// excess when frame_time_us is given.
+	ReportExcess bool `protobuf:"varint,7,opt,name=report_excess,json=reportExcess,proto3" json:"report_excess,omitempty"`
+	// Whose frames these are (an avatar, a character): the speed rule keeps a
+	// history per (Stream call, limit_set, subject). Empty is a subject like
+	// any other. At most 256 bytes.
+	Subject string `protobuf:"bytes,8,opt,name=subject,proto3" json:"subject,omitempty"`
+	// One timestamp per frame, in microseconds, increasing (strictly) within
+	// the subject: frame f was captured at frame_time_us[f]. Present, they turn
+	// on the speed rule for this batch; absent (empty), the batch is checked
+	// without it and the subject's history is left as it was. A count other
+	// than frame_count, or a frame not later than the one before it (in the
+	// batch, or the subject's last frame on this Stream), is
+	// INVALID_ARGUMENT naming the frame and the subject; the history is then
+	// unchanged.
+	//
+	// The speed rule. The speed of joint j at frame f is the angle of the
+	// rotation from the subject's previous result rotation of j (the clamped
+	// rotation returned when `clamp` is set, else the input) to this frame's
+	// input, 2 acos(|<q_prev, q_f>|) in degrees (of the unit quaternions),
+	// divided by the time between the two frames. The frames of a batch follow
+	// each other; the first frame of a batch follows the subject's last frame
+	// of its previous batch on the same Stream. Unary Evaluate applies the
+	// same rule within its one batch (its first frame has no previous one).
+	// A joint faster than its max_speed_deg_s gets status bit 4 (and, with
+	// report_excess, speed_excess_deg_s). There is no verdict (bit 4 clear,
+	// excess 0) for a subject's first frame, for a frame more than the
+	// server's --speed-max-gap-ms (default 250) after the one before (a
+	// dropped connection or a lag spike is not a cheat; the frame starts the
+	// history again), or when either rotation is invalid input (bit 3).
+	// With `clamp`, a joint that is too fast comes back turned from its
+	// previous result rotation toward the input by the largest angle its speed
+	// allows (max_speed_deg_s x the time since the previous frame, along the
+	// shortest arc: slerp), then clamped into its swing and twist limits as
+	// without the speed rule; so a limb that teleports follows at the limit's
+	// speed. Status bits 0 to 3 and the swing and twist excess always describe
+	// the input as given.
+	//
+	// Histories are per Stream call: at most the server's
+	// --max-subjects-per-stream (default 4096) subjects, the least recently
+	// used dropped first (the next frame of a dropped subject is a first
+	// frame). A limit set replaced while a Stream uses it (a new version)
+	// keeps the subjects' histories when its joint count is unchanged, and
+	// drops them (the next frame is a first frame) when it changed.
+	FrameTimeUs   []int64 `protobuf:"zigzag64,9,rep,packed,name=frame_time_us,json=frameTimeUs,proto3" json:"frame_time_us,omitempty"`
 	unknownFields protoimpl.UnknownFields
 	sizeCache     protoimpl.SizeCache
 }
@@ -1011,6 +1066,20 @@ func (x *FrameBatch) GetReportExcess() bool {
 	return false
 }
 
+func (x *FrameBatch) GetSubject() string {
+	if x != nil {
+		return x.Subject
+	}
+	return ""
+}
+
+func (x *FrameBatch) GetFrameTimeUs() []int64 {
+	if x != nil {
+		return x.FrameTimeUs
+	}
+	return nil
+}
+
 // The result of one FrameBatch.
 type FrameResult struct {
 	state protoimpl.MessageState `protogen:"open.v1"`
@@ -1020,7 +1089,9 @@ type FrameResult struct {
 	LimitSetVersion uint64 `protobuf:"varint,2,opt,name=limit_set_version,json=limitSetVersion,proto3" json:"limit_set_version,omitempty"`
 	// One status byte per (frame, joint), frame-major, as in core: bit 0 swing
 	// outside, bit 1 twist outside, bit 2 input renormalized, bit 3 input
-	// invalid (non-finite or near-zero norm).
+	// invalid (non-finite or near-zero norm), bit 4 (0x10) the joint turned
+	// faster than its max_speed_deg_s since the subject's previous frame (see
+	// FrameBatch.frame_time_us).
 	Status []byte `protobuf:"bytes,3,opt,name=status,proto3" json:"status,omitempty"`
 	// Degrees the swing lies outside its boundary, per (frame, joint); only
 	// when report_excess.
@@ -1033,8 +1104,13 @@ type FrameResult struct {
 	Rotations []float32 `protobuf:"fixed32,6,rep,packed,name=rotations,proto3" json:"rotations,omitempty"`
 	// Set when this batch was rejected (then nothing else but seq is set).
 	Error *BatchError `protobuf:"bytes,7,opt,name=error,proto3" json:"error,omitempty"`
-	// The number of frames with any joint outside (swing or twist).
+	// The number of frames with any joint outside (swing or twist; a joint
+	// that is only too fast does not count).
 	ViolatingFrames uint32 `protobuf:"varint,8,opt,name=violating_frames,json=violatingFrames,proto3" json:"violating_frames,omitempty"`
+	// Degrees per second the joint turned faster than its max_speed_deg_s,
+	// per (frame, joint), 0 when within it or without a verdict; only when
+	// report_excess and frame_time_us are given.
+	SpeedExcessDegS []float32 `protobuf:"fixed32,9,rep,packed,name=speed_excess_deg_s,json=speedExcessDegS,proto3" json:"speed_excess_deg_s,omitempty"`
 	unknownFields   protoimpl.UnknownFields
 	sizeCache       protoimpl.SizeCache
 }
@@ -1125,6 +1201,13 @@ func (x *FrameResult) GetViolatingFrames() uint32 {
 	return 0
 }
 
+func (x *FrameResult) GetSpeedExcessDegS() []float32 {
+	if x != nil {
+		return x.SpeedExcessDegS
+	}
+	return nil
+}
+
 var File_jointlimits_v1_jointlimits_proto protoreflect.FileDescriptor
 
 const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
@@ -1147,7 +1230,7 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"\n" +
 	"TwistRange\x12\x17\n" +
 	"\amin_deg\x18\x01 \x01(\x01R\x06minDeg\x12\x17\n" +
-	"\amax_deg\x18\x02 \x01(\x01R\x06maxDeg\"\xc1\x02\n" +
+	"\amax_deg\x18\x02 \x01(\x01R\x06maxDeg\"\xe8\x02\n" +
 	"\n" +
 	"JointLimit\x12\x14\n" +
 	"\x05joint\x18\x01 \x01(\tR\x05joint\x127\n" +
@@ -1156,7 +1239,8 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"childFrame\x128\n" +
 	"\apolygon\x18\x04 \x01(\v2\x1c.jointlimits.v1.SwingPolygonH\x00R\apolygon\x128\n" +
 	"\aellipse\x18\x05 \x01(\v2\x1c.jointlimits.v1.SwingEllipseH\x00R\aellipse\x120\n" +
-	"\x05twist\x18\x06 \x01(\v2\x1a.jointlimits.v1.TwistRangeR\x05twistB\a\n" +
+	"\x05twist\x18\x06 \x01(\v2\x1a.jointlimits.v1.TwistRangeR\x05twist\x12%\n" +
+	"\x0fmax_speed_deg_s\x18\a \x01(\x01R\fmaxSpeedDegSB\a\n" +
 	"\x05swing\"l\n" +
 	"\bLimitSet\x12\x12\n" +
 	"\x04name\x18\x01 \x01(\tR\x04name\x122\n" +
@@ -1179,7 +1263,7 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"\n" +
 	"BatchError\x12\x12\n" +
 	"\x04code\x18\x01 \x01(\x05R\x04code\x12\x18\n" +
-	"\amessage\x18\x02 \x01(\tR\amessage\"\xf1\x01\n" +
+	"\amessage\x18\x02 \x01(\tR\amessage\"\xaf\x02\n" +
 	"\n" +
 	"FrameBatch\x12\x10\n" +
 	"\x03seq\x18\x01 \x01(\x04R\x03seq\x12\x1b\n" +
@@ -1191,7 +1275,9 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"\n" +
 	"projection\x18\x06 \x01(\x0e2\x1a.jointlimits.v1.ProjectionR\n" +
 	"projection\x12#\n" +
-	"\rreport_excess\x18\a \x01(\bR\freportExcess\"\xb2\x02\n" +
+	"\rreport_excess\x18\a \x01(\bR\freportExcess\x12\x18\n" +
+	"\asubject\x18\b \x01(\tR\asubject\x12\"\n" +
+	"\rframe_time_us\x18\t \x03(\x12R\vframeTimeUs\"\xdf\x02\n" +
 	"\vFrameResult\x12\x10\n" +
 	"\x03seq\x18\x01 \x01(\x04R\x03seq\x12*\n" +
 	"\x11limit_set_version\x18\x02 \x01(\x04R\x0flimitSetVersion\x12\x16\n" +
@@ -1200,7 +1286,8 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"\x10twist_excess_deg\x18\x05 \x03(\x02R\x0etwistExcessDeg\x12\x1c\n" +
 	"\trotations\x18\x06 \x03(\x02R\trotations\x120\n" +
 	"\x05error\x18\a \x01(\v2\x1a.jointlimits.v1.BatchErrorR\x05error\x12)\n" +
-	"\x10violating_frames\x18\b \x01(\rR\x0fviolatingFrames*;\n" +
+	"\x10violating_frames\x18\b \x01(\rR\x0fviolatingFrames\x12+\n" +
+	"\x12speed_excess_deg_s\x18\t \x03(\x02R\x0fspeedExcessDegS*;\n" +
 	"\n" +
 	"Projection\x12\x15\n" +
 	"\x11PROJECTION_RADIAL\x10\x00\x12\x16\n" +

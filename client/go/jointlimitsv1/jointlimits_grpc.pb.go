@@ -280,8 +280,10 @@ const (
 //
 // Checks and clamps batches of frames.
 type ConstraintsClient interface {
-	// Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, or a rotations
-	// length other than frame_count x joints x 4), NOT_FOUND (unknown set).
+	// Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, a rotations
+	// length other than frame_count x joints x 4, a subject longer than 256
+	// bytes, frame_time_us of the wrong count or not increasing), NOT_FOUND
+	// (unknown set).
 	Evaluate(ctx context.Context, in *FrameBatch, opts ...grpc.CallOption) (*FrameResult, error)
 	// Evaluates a stream of batches: exactly one FrameResult per FrameBatch, in
 	// order. A rejected batch gets a FrameResult with `error` set and the
@@ -326,8 +328,10 @@ type Constraints_StreamClient = grpc.BidiStreamingClient[FrameBatch, FrameResult
 //
 // Checks and clamps batches of frames.
 type ConstraintsServer interface {
-	// Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, or a rotations
-	// length other than frame_count x joints x 4), NOT_FOUND (unknown set).
+	// Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, a rotations
+	// length other than frame_count x joints x 4, a subject longer than 256
+	// bytes, frame_time_us of the wrong count or not increasing), NOT_FOUND
+	// (unknown set).
 	Evaluate(context.Context, *FrameBatch) (*FrameResult, error)
 	// Evaluates a stream of batches: exactly one FrameResult per FrameBatch, in
 	// order. A rejected batch gets a FrameResult with `error` set and the

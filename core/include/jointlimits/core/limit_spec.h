@@ -67,6 +67,10 @@ struct JointLimitSpec {
   WireQuat child_frame;
   SwingLimit swing;
   std::optional<TwistRange> twist;  ///< absent: twist unlimited
+  /// The largest angular speed of the joint's rotation, degrees per second,
+  /// checked from one frame of a subject to the next (speed.h); finite and
+  /// >= 0, 0 = no speed limit.
+  double max_speed_deg_s = 0.0;
 };
 
 /// A named, ordered set of joint limits; rotations in a batch follow this

@@ -13,15 +13,15 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n jointlimits/v1/jointlimits.proto\x12\x0ejointlimits.v1\"2\n\x04Quat\x12\t\n\x01x\x18\x01 \x01(\x02\x12\t\n\x01y\x18\x02 \x01(\x02\x12\t\n\x01z\x18\x03 \x01(\x02\x12\t\n\x01w\x18\x04 \x01(\x02\"8\n\x0eKeyOrientation\x12\x11\n\tpolar_deg\x18\x01 \x01(\x01\x12\x13\n\x0b\x61zimuth_deg\x18\x02 \x01(\x01\"@\n\x0cSwingPolygon\x12\x30\n\x08vertices\x18\x01 \x03(\x0b\x32\x1e.jointlimits.v1.KeyOrientation\"B\n\x0cSwingEllipse\x12\x18\n\x10half_angle_x_deg\x18\x01 \x01(\x01\x12\x18\n\x10half_angle_y_deg\x18\x02 \x01(\x01\".\n\nTwistRange\x12\x0f\n\x07min_deg\x18\x01 \x01(\x01\x12\x0f\n\x07max_deg\x18\x02 \x01(\x01\"\x88\x02\n\nJointLimit\x12\r\n\x05joint\x18\x01 \x01(\t\x12*\n\x0cparent_frame\x18\x02 \x01(\x0b\x32\x14.jointlimits.v1.Quat\x12)\n\x0b\x63hild_frame\x18\x03 \x01(\x0b\x32\x14.jointlimits.v1.Quat\x12/\n\x07polygon\x18\x04 \x01(\x0b\x32\x1c.jointlimits.v1.SwingPolygonH\x00\x12/\n\x07\x65llipse\x18\x05 \x01(\x0b\x32\x1c.jointlimits.v1.SwingEllipseH\x00\x12)\n\x05twist\x18\x06 \x01(\x0b\x32\x1a.jointlimits.v1.TwistRangeB\x07\n\x05swing\"U\n\x08LimitSet\x12\x0c\n\x04name\x18\x01 \x01(\t\x12*\n\x06joints\x18\x02 \x03(\x0b\x32\x1a.jointlimits.v1.JointLimit\x12\x0f\n\x07version\x18\x03 \x01(\x04\"[\n\x12PutLimitSetRequest\x12+\n\tlimit_set\x18\x01 \x01(\x0b\x32\x18.jointlimits.v1.LimitSet\x12\x18\n\x10\x65xpected_version\x18\x02 \x01(\x04\"\"\n\x12GetLimitSetRequest\x12\x0c\n\x04name\x18\x01 \x01(\t\"\x16\n\x14ListLimitSetsRequest\"E\n\x15ListLimitSetsResponse\x12,\n\nlimit_sets\x18\x01 \x03(\x0b\x32\x18.jointlimits.v1.LimitSet\"?\n\x15\x44\x65leteLimitSetRequest\x12\x0c\n\x04name\x18\x01 \x01(\t\x12\x18\n\x10\x65xpected_version\x18\x02 \x01(\x04\"1\n\x16\x44\x65leteLimitSetResponse\x12\x17\n\x0f\x64\x65leted_version\x18\x01 \x01(\x04\"+\n\nBatchError\x12\x0c\n\x04\x63ode\x18\x01 \x01(\x05\x12\x0f\n\x07message\x18\x02 \x01(\t\"\xaa\x01\n\nFrameBatch\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x11\n\tlimit_set\x18\x02 \x01(\t\x12\x13\n\x0b\x66rame_count\x18\x03 \x01(\r\x12\x11\n\trotations\x18\x04 \x03(\x02\x12\r\n\x05\x63lamp\x18\x05 \x01(\x08\x12.\n\nprojection\x18\x06 \x01(\x0e\x32\x1a.jointlimits.v1.Projection\x12\x15\n\rreport_excess\x18\x07 \x01(\x08\"\xd1\x01\n\x0b\x46rameResult\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x19\n\x11limit_set_version\x18\x02 \x01(\x04\x12\x0e\n\x06status\x18\x03 \x01(\x0c\x12\x18\n\x10swing_excess_deg\x18\x04 \x03(\x02\x12\x18\n\x10twist_excess_deg\x18\x05 \x03(\x02\x12\x11\n\trotations\x18\x06 \x03(\x02\x12)\n\x05\x65rror\x18\x07 \x01(\x0b\x32\x1a.jointlimits.v1.BatchError\x12\x18\n\x10violating_frames\x18\x08 \x01(\r*;\n\nProjection\x12\x15\n\x11PROJECTION_RADIAL\x10\x00\x12\x16\n\x12PROJECTION_NEAREST\x10\x01\x32\xe4\x02\n\tLimitSets\x12K\n\x0bPutLimitSet\x12\".jointlimits.v1.PutLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12K\n\x0bGetLimitSet\x12\".jointlimits.v1.GetLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12\\\n\rListLimitSets\x12$.jointlimits.v1.ListLimitSetsRequest\x1a%.jointlimits.v1.ListLimitSetsResponse\x12_\n\x0e\x44\x65leteLimitSet\x12%.jointlimits.v1.DeleteLimitSetRequest\x1a&.jointlimits.v1.DeleteLimitSetResponse2\x99\x01\n\x0b\x43onstraints\x12\x43\n\x08\x45valuate\x12\x1a.jointlimits.v1.FrameBatch\x1a\x1b.jointlimits.v1.FrameResult\x12\x45\n\x06Stream\x12\x1a.jointlimits.v1.FrameBatch\x1a\x1b.jointlimits.v1.FrameResult(\x01\x30\x01\x62\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n jointlimits/v1/jointlimits.proto\x12\x0ejointlimits.v1\"2\n\x04Quat\x12\t\n\x01x\x18\x01 \x01(\x02\x12\t\n\x01y\x18\x02 \x01(\x02\x12\t\n\x01z\x18\x03 \x01(\x02\x12\t\n\x01w\x18\x04 \x01(\x02\"8\n\x0eKeyOrientation\x12\x11\n\tpolar_deg\x18\x01 \x01(\x01\x12\x13\n\x0b\x61zimuth_deg\x18\x02 \x01(\x01\"@\n\x0cSwingPolygon\x12\x30\n\x08vertices\x18\x01 \x03(\x0b\x32\x1e.jointlimits.v1.KeyOrientation\"B\n\x0cSwingEllipse\x12\x18\n\x10half_angle_x_deg\x18\x01 \x01(\x01\x12\x18\n\x10half_angle_y_deg\x18\x02 \x01(\x01\".\n\nTwistRange\x12\x0f\n\x07min_deg\x18\x01 \x01(\x01\x12\x0f\n\x07max_deg\x18\x02 \x01(\x01\"\xa1\x02\n\nJointLimit\x12\r\n\x05joint\x18\x01 \x01(\t\x12*\n\x0cparent_frame\x18\x02 \x01(\x0b\x32\x14.jointlimits.v1.Quat\x12)\n\x0b\x63hild_frame\x18\x03 \x01(\x0b\x32\x14.jointlimits.v1.Quat\x12/\n\x07polygon\x18\x04 \x01(\x0b\x32\x1c.jointlimits.v1.SwingPolygonH\x00\x12/\n\x07\x65llipse\x18\x05 \x01(\x0b\x32\x1c.jointlimits.v1.SwingEllipseH\x00\x12)\n\x05twist\x18\x06 \x01(\x0b\x32\x1a.jointlimits.v1.TwistRange\x12\x17\n\x0fmax_speed_deg_s\x18\x07 \x01(\x01\x42\x07\n\x05swing\"U\n\x08LimitSet\x12\x0c\n\x04name\x18\x01 \x01(\t\x12*\n\x06joints\x18\x02 \x03(\x0b\x32\x1a.jointlimits.v1.JointLimit\x12\x0f\n\x07version\x18\x03 \x01(\x04\"[\n\x12PutLimitSetRequest\x12+\n\tlimit_set\x18\x01 \x01(\x0b\x32\x18.jointlimits.v1.LimitSet\x12\x18\n\x10\x65xpected_version\x18\x02 \x01(\x04\"\"\n\x12GetLimitSetRequest\x12\x0c\n\x04name\x18\x01 \x01(\t\"\x16\n\x14ListLimitSetsRequest\"E\n\x15ListLimitSetsResponse\x12,\n\nlimit_sets\x18\x01 \x03(\x0b\x32\x18.jointlimits.v1.LimitSet\"?\n\x15\x44\x65leteLimitSetRequest\x12\x0c\n\x04name\x18\x01 \x01(\t\x12\x18\n\x10\x65xpected_version\x18\x02 \x01(\x04\"1\n\x16\x44\x65leteLimitSetResponse\x12\x17\n\x0f\x64\x65leted_version\x18\x01 \x01(\x04\"+\n\nBatchError\x12\x0c\n\x04\x63ode\x18\x01 \x01(\x05\x12\x0f\n\x07message\x18\x02 \x01(\t\"\xd2\x01\n\nFrameBatch\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x11\n\tlimit_set\x18\x02 \x01(\t\x12\x13\n\x0b\x66rame_count\x18\x03 \x01(\r\x12\x11\n\trotations\x18\x04 \x03(\x02\x12\r\n\x05\x63lamp\x18\x05 \x01(\x08\x12.\n\nprojection\x18\x06 \x01(\x0e\x32\x1a.jointlimits.v1.Projection\x12\x15\n\rreport_excess\x18\x07 \x01(\x08\x12\x0f\n\x07subject\x18\x08 \x01(\t\x12\x15\n\rframe_time_us\x18\t \x03(\x12\"\xed\x01\n\x0b\x46rameResult\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x19\n\x11limit_set_version\x18\x02 \x01(\x04\x12\x0e\n\x06status\x18\x03 \x01(\x0c\x12\x18\n\x10swing_excess_deg\x18\x04 \x03(\x02\x12\x18\n\x10twist_excess_deg\x18\x05 \x03(\x02\x12\x11\n\trotations\x18\x06 \x03(\x02\x12)\n\x05\x65rror\x18\x07 \x01(\x0b\x32\x1a.jointlimits.v1.BatchError\x12\x18\n\x10violating_frames\x18\x08 \x01(\r\x12\x1a\n\x12speed_excess_deg_s\x18\t \x03(\x02*;\n\nProjection\x12\x15\n\x11PROJECTION_RADIAL\x10\x00\x12\x16\n\x12PROJECTION_NEAREST\x10\x01\x32\xe4\x02\n\tLimitSets\x12K\n\x0bPutLimitSet\x12\".jointlimits.v1.PutLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12K\n\x0bGetLimitSet\x12\".jointlimits.v1.GetLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12\\\n\rListLimitSets\x12$.jointlimits.v1.ListLimitSetsRequest\x1a%.jointlimits.v1.ListLimitSetsResponse\x12_\n\x0e\x44\x65leteLimitSet\x12%.jointlimits.v1.DeleteLimitSetRequest\x1a&.jointlimits.v1.DeleteLimitSetResponse2\x99\x01\n\x0b\x43onstraints\x12\x43\n\x08\x45valuate\x12\x1a.jointlimits.v1.FrameBatch\x1a\x1b.jointlimits.v1.FrameResult\x12\x45\n\x06Stream\x12\x1a.jointlimits.v1.FrameBatch\x1a\x1b.jointlimits.v1.FrameResult(\x01\x30\x01\x62\x06proto3')
 
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, globals())
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'jointlimits.v1.jointlimits_pb2', globals())
 if _descriptor._USE_C_DESCRIPTORS == False:
 
   DESCRIPTOR._options = None
-  _PROJECTION._serialized_start=1468
-  _PROJECTION._serialized_end=1527
+  _PROJECTION._serialized_start=1561
+  _PROJECTION._serialized_end=1620
   _QUAT._serialized_start=52
   _QUAT._serialized_end=102
   _KEYORIENTATION._serialized_start=104
@@ -33,29 +33,29 @@ if _descriptor._USE_C_DESCRIPTORS == False:
   _TWISTRANGE._serialized_start=296
   _TWISTRANGE._serialized_end=342
   _JOINTLIMIT._serialized_start=345
-  _JOINTLIMIT._serialized_end=609
-  _LIMITSET._serialized_start=611
-  _LIMITSET._serialized_end=696
-  _PUTLIMITSETREQUEST._serialized_start=698
-  _PUTLIMITSETREQUEST._serialized_end=789
-  _GETLIMITSETREQUEST._serialized_start=791
-  _GETLIMITSETREQUEST._serialized_end=825
-  _LISTLIMITSETSREQUEST._serialized_start=827
-  _LISTLIMITSETSREQUEST._serialized_end=849
-  _LISTLIMITSETSRESPONSE._serialized_start=851
-  _LISTLIMITSETSRESPONSE._serialized_end=920
-  _DELETELIMITSETREQUEST._serialized_start=922
-  _DELETELIMITSETREQUEST._serialized_end=985
-  _DELETELIMITSETRESPONSE._serialized_start=987
-  _DELETELIMITSETRESPONSE._serialized_end=1036
-  _BATCHERROR._serialized_start=1038
-  _BATCHERROR._serialized_end=1081
-  _FRAMEBATCH._serialized_start=1084
-  _FRAMEBATCH._serialized_end=1254
-  _FRAMERESULT._serialized_start=1257
-  _FRAMERESULT._serialized_end=1466
-  _LIMITSETS._serialized_start=1530
-  _LIMITSETS._serialized_end=1886
-  _CONSTRAINTS._serialized_start=1889
-  _CONSTRAINTS._serialized_end=2042
+  _JOINTLIMIT._serialized_end=634
+  _LIMITSET._serialized_start=636
+  _LIMITSET._serialized_end=721
+  _PUTLIMITSETREQUEST._serialized_start=723
+  _PUTLIMITSETREQUEST._serialized_end=814
+  _GETLIMITSETREQUEST._serialized_start=816
+  _GETLIMITSETREQUEST._serialized_end=850
+  _LISTLIMITSETSREQUEST._serialized_start=852
+  _LISTLIMITSETSREQUEST._serialized_end=874
+  _LISTLIMITSETSRESPONSE._serialized_start=876
+  _LISTLIMITSETSRESPONSE._serialized_end=945
+  _DELETELIMITSETREQUEST._serialized_start=947
+  _DELETELIMITSETREQUEST._serialized_end=1010
+  _DELETELIMITSETRESPONSE._serialized_start=1012
+  _DELETELIMITSETRESPONSE._serialized_end=1061
+  _BATCHERROR._serialized_start=1063
+  _BATCHERROR._serialized_end=1106
+  _FRAMEBATCH._serialized_start=1109
+  _FRAMEBATCH._serialized_end=1319
+  _FRAMERESULT._serialized_start=1322
+  _FRAMERESULT._serialized_end=1559
+  _LIMITSETS._serialized_start=1623
+  _LIMITSETS._serialized_end=1979
+  _CONSTRAINTS._serialized_start=1982
+  _CONSTRAINTS._serialized_end=2135
 # @@protoc_insertion_point(module_scope)

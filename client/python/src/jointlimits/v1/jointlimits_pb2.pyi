@@ -31,29 +31,34 @@ class DeleteLimitSetResponse(_message.Message):
     def __init__(self, deleted_version: _Optional[int] = ...) -> None: ...
 
 class FrameBatch(_message.Message):
-    __slots__ = ["clamp", "frame_count", "limit_set", "projection", "report_excess", "rotations", "seq"]
+    __slots__ = ["clamp", "frame_count", "frame_time_us", "limit_set", "projection", "report_excess", "rotations", "seq", "subject"]
     CLAMP_FIELD_NUMBER: _ClassVar[int]
     FRAME_COUNT_FIELD_NUMBER: _ClassVar[int]
+    FRAME_TIME_US_FIELD_NUMBER: _ClassVar[int]
     LIMIT_SET_FIELD_NUMBER: _ClassVar[int]
     PROJECTION_FIELD_NUMBER: _ClassVar[int]
     REPORT_EXCESS_FIELD_NUMBER: _ClassVar[int]
     ROTATIONS_FIELD_NUMBER: _ClassVar[int]
     SEQ_FIELD_NUMBER: _ClassVar[int]
+    SUBJECT_FIELD_NUMBER: _ClassVar[int]
     clamp: bool
     frame_count: int
+    frame_time_us: _containers.RepeatedScalarFieldContainer[int]
     limit_set: str
     projection: Projection
     report_excess: bool
     rotations: _containers.RepeatedScalarFieldContainer[float]
     seq: int
-    def __init__(self, seq: _Optional[int] = ..., limit_set: _Optional[str] = ..., frame_count: _Optional[int] = ..., rotations: _Optional[_Iterable[float]] = ..., clamp: bool = ..., projection: _Optional[_Union[Projection, str]] = ..., report_excess: bool = ...) -> None: ...
+    subject: str
+    def __init__(self, seq: _Optional[int] = ..., limit_set: _Optional[str] = ..., frame_count: _Optional[int] = ..., rotations: _Optional[_Iterable[float]] = ..., clamp: bool = ..., projection: _Optional[_Union[Projection, str]] = ..., report_excess: bool = ..., subject: _Optional[str] = ..., frame_time_us: _Optional[_Iterable[int]] = ...) -> None: ...
 
 class FrameResult(_message.Message):
-    __slots__ = ["error", "limit_set_version", "rotations", "seq", "status", "swing_excess_deg", "twist_excess_deg", "violating_frames"]
+    __slots__ = ["error", "limit_set_version", "rotations", "seq", "speed_excess_deg_s", "status", "swing_excess_deg", "twist_excess_deg", "violating_frames"]
     ERROR_FIELD_NUMBER: _ClassVar[int]
     LIMIT_SET_VERSION_FIELD_NUMBER: _ClassVar[int]
     ROTATIONS_FIELD_NUMBER: _ClassVar[int]
     SEQ_FIELD_NUMBER: _ClassVar[int]
+    SPEED_EXCESS_DEG_S_FIELD_NUMBER: _ClassVar[int]
     STATUS_FIELD_NUMBER: _ClassVar[int]
     SWING_EXCESS_DEG_FIELD_NUMBER: _ClassVar[int]
     TWIST_EXCESS_DEG_FIELD_NUMBER: _ClassVar[int]
@@ -62,11 +67,12 @@ class FrameResult(_message.Message):
     limit_set_version: int
     rotations: _containers.RepeatedScalarFieldContainer[float]
     seq: int
+    speed_excess_deg_s: _containers.RepeatedScalarFieldContainer[float]
     status: bytes
     swing_excess_deg: _containers.RepeatedScalarFieldContainer[float]
     twist_excess_deg: _containers.RepeatedScalarFieldContainer[float]
     violating_frames: int
-    def __init__(self, seq: _Optional[int] = ..., limit_set_version: _Optional[int] = ..., status: _Optional[bytes] = ..., swing_excess_deg: _Optional[_Iterable[float]] = ..., twist_excess_deg: _Optional[_Iterable[float]] = ..., rotations: _Optional[_Iterable[float]] = ..., error: _Optional[_Union[BatchError, _Mapping]] = ..., violating_frames: _Optional[int] = ...) -> None: ...
+    def __init__(self, seq: _Optional[int] = ..., limit_set_version: _Optional[int] = ..., status: _Optional[bytes] = ..., swing_excess_deg: _Optional[_Iterable[float]] = ..., twist_excess_deg: _Optional[_Iterable[float]] = ..., rotations: _Optional[_Iterable[float]] = ..., error: _Optional[_Union[BatchError, _Mapping]] = ..., violating_frames: _Optional[int] = ..., speed_excess_deg_s: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class GetLimitSetRequest(_message.Message):
     __slots__ = ["name"]
@@ -75,20 +81,22 @@ class GetLimitSetRequest(_message.Message):
     def __init__(self, name: _Optional[str] = ...) -> None: ...
 
 class JointLimit(_message.Message):
-    __slots__ = ["child_frame", "ellipse", "joint", "parent_frame", "polygon", "twist"]
+    __slots__ = ["child_frame", "ellipse", "joint", "max_speed_deg_s", "parent_frame", "polygon", "twist"]
     CHILD_FRAME_FIELD_NUMBER: _ClassVar[int]
     ELLIPSE_FIELD_NUMBER: _ClassVar[int]
     JOINT_FIELD_NUMBER: _ClassVar[int]
+    MAX_SPEED_DEG_S_FIELD_NUMBER: _ClassVar[int]
     PARENT_FRAME_FIELD_NUMBER: _ClassVar[int]
     POLYGON_FIELD_NUMBER: _ClassVar[int]
     TWIST_FIELD_NUMBER: _ClassVar[int]
     child_frame: Quat
     ellipse: SwingEllipse
     joint: str
+    max_speed_deg_s: float
     parent_frame: Quat
     polygon: SwingPolygon
     twist: TwistRange
-    def __init__(self, joint: _Optional[str] = ..., parent_frame: _Optional[_Union[Quat, _Mapping]] = ..., child_frame: _Optional[_Union[Quat, _Mapping]] = ..., polygon: _Optional[_Union[SwingPolygon, _Mapping]] = ..., ellipse: _Optional[_Union[SwingEllipse, _Mapping]] = ..., twist: _Optional[_Union[TwistRange, _Mapping]] = ...) -> None: ...
+    def __init__(self, joint: _Optional[str] = ..., parent_frame: _Optional[_Union[Quat, _Mapping]] = ..., child_frame: _Optional[_Union[Quat, _Mapping]] = ..., polygon: _Optional[_Union[SwingPolygon, _Mapping]] = ..., ellipse: _Optional[_Union[SwingEllipse, _Mapping]] = ..., twist: _Optional[_Union[TwistRange, _Mapping]] = ..., max_speed_deg_s: _Optional[float] = ...) -> None: ...
 
 class KeyOrientation(_message.Message):
     __slots__ = ["azimuth_deg", "polar_deg"]

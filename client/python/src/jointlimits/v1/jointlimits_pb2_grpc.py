@@ -205,8 +205,10 @@ class ConstraintsServicer(object):
     """
 
     def Evaluate(self, request, context):
-        """Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, or a rotations
-        length other than frame_count x joints x 4), NOT_FOUND (unknown set).
+        """Evaluates one batch. Errors: INVALID_ARGUMENT (bad name, a rotations
+        length other than frame_count x joints x 4, a subject longer than 256
+        bytes, frame_time_us of the wrong count or not increasing), NOT_FOUND
+        (unknown set).
         """
         context.set_code(grpc.StatusCode.UNIMPLEMENTED)
         context.set_details('Method not implemented!')
