@@ -20,6 +20,7 @@ add_library(jointlimits_server_lib
   serial_executor.cc
   stream_reactor.cc
   stream_tracker.cc
+  subject_histories.cc
   server_app.cc
   store.cc
   transport.cc

@@ -3,9 +3,12 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <vector>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "jointlimits/core/evaluate.h"
+#include "jointlimits/core/speed.h"
 #include "wire/convert.h"
 #include "wire/names.h"
 
@@ -22,6 +25,7 @@ float* Uninitialized(google::protobuf::RepeatedField<float>* field, size_t n) {
 absl::Status Evaluate(const RegistrySnapshot& snapshot,
                       const v1::FrameBatch& batch, v1::FrameResult* result,
                       const ServerLimits& limits, Metrics* metrics,
+                      SubjectHistories* histories,
                       const LimitSetEntry** found) {
   result->Clear();
   result->set_seq(batch.seq());
@@ -57,6 +61,44 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
         entry->name(), "\" version ", entry->version()));
   }
 
+  if (batch.subject().size() > kMaxSubjectBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("subject: is ", batch.subject().size(), " bytes, at most ",
+                     kMaxSubjectBytes, " allowed"));
+  }
+  // The speed rule: a history per (stream, set, subject), or within this
+  // one batch (Evaluate). Checked before anything changes.
+  SpeedInput speed;
+  std::vector<float> local_rotations;
+  std::vector<uint8_t> local_invalid;
+  SpeedHistory local;
+  const bool timed = batch.frame_time_us_size() > 0;
+  if (timed) {
+    const SpeedHistory* before =
+        histories == nullptr
+            ? nullptr
+            : histories->Find(entry->name(), batch.subject(), joints);
+    if (absl::Status s = CheckFrameTimes(
+            batch.frame_time_us().data(),
+            static_cast<size_t>(batch.frame_time_us_size()), frames, before);
+        !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(s.message(), " (subject \"",
+                       absl::CHexEscape(batch.subject()), "\")"));
+    }
+    if (histories != nullptr) {
+      speed.history = histories->Use(entry->name(), batch.subject(), joints);
+    } else {
+      local_rotations.resize(4 * joints);
+      local_invalid.resize(joints);
+      local.rotations = local_rotations.data();
+      local.invalid = local_invalid.data();
+      speed.history = &local;
+    }
+    speed.frame_time_us = batch.frame_time_us().data();
+    speed.max_gap_us = limits.speed_max_gap_ms * 1000;
+  }
+
   const size_t quats = static_cast<size_t>(frames * joints);
   std::string* status = result->mutable_status();
   status->resize(quats);
@@ -68,6 +110,10 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
     out.twist_excess_deg =
         Uninitialized(result->mutable_twist_excess_deg(), quats);
   }
+  if (batch.report_excess() && timed) {
+    out.speed_excess_deg_s =
+        Uninitialized(result->mutable_speed_excess_deg_s(), quats);
+  }
   if (batch.clamp()) {
     out.clamped = Uninitialized(result->mutable_rotations(), quats * 4);
   }
@@ -75,6 +121,7 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
   in.rotations = batch.rotations().data();
   in.frame_count = static_cast<size_t>(frames);
   in.projection = *projection;
+  if (timed) in.speed = &speed;
   uint32_t violating = 0;
   if (metrics == nullptr) {
     if (quats != 0) violating = set.Evaluate(in, out);
@@ -102,10 +149,11 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
 
 absl::Status EvaluateBatch(const RegistrySnapshot& snapshot,
                            const v1::FrameBatch& batch, v1::FrameResult* result,
-                           const ServerLimits& limits, Metrics* metrics) {
+                           const ServerLimits& limits, Metrics* metrics,
+                           SubjectHistories* histories) {
   const LimitSetEntry* entry = nullptr;
   absl::Status status =
-      Evaluate(snapshot, batch, result, limits, metrics, &entry);
+      Evaluate(snapshot, batch, result, limits, metrics, histories, &entry);
   if (!status.ok() && metrics != nullptr) {
     metrics->RecordBatchError(entry, static_cast<int>(status.code()));
   }

@@ -134,6 +134,18 @@ std::optional<int> ParseFlags(int argc, char** argv, ServerFlags* flags) {
       ->envname("JOINTLIMITS_MAX_STREAMS")
       ->check(CLI::Range(size_t{1}, size_t{1000000}))
       ->capture_default_str();
+  app.add_option("--max-subjects-per-stream", limits.max_subjects_per_stream,
+                 "speed rule: most subjects' histories kept per Stream call "
+                 "(least recently used dropped first)")
+      ->envname("JOINTLIMITS_MAX_SUBJECTS_PER_STREAM")
+      ->check(CLI::Range(size_t{1}, size_t{10000000}))
+      ->capture_default_str();
+  app.add_option("--speed-max-gap-ms", limits.speed_max_gap_ms,
+                 "speed rule: a frame more than this after the subject's "
+                 "previous one gets no speed verdict, in milliseconds")
+      ->envname("JOINTLIMITS_SPEED_MAX_GAP_MS")
+      ->check(CLI::Range(int64_t{1}, int64_t{86400000}))
+      ->capture_default_str();
   app.add_option("--max-connection-idle-s", flags->max_connection_idle_s,
                  "close connections without calls after this long, in "
                  "seconds (0: never)")

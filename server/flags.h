@@ -66,7 +66,8 @@ struct ServerFlags {
   /// changes (TLS files: whole seconds, at least 1).
   double reload_interval_s = 1.0;
   /// `--max-frames-per-batch`, `--max-joints-per-set`,
-  /// `--max-polygon-vertices`, `--max-limit-sets`, `--max-streams` (and
+  /// `--max-polygon-vertices`, `--max-limit-sets`, `--max-streams`,
+  /// `--max-subjects-per-stream`, `--speed-max-gap-ms` (and
   /// JOINTLIMITS_MAX_FRAMES_PER_BATCH, ...): see server/limits.h.
   ServerLimits limits;
   /// `--max-connection-idle-s`, JOINTLIMITS_MAX_CONNECTION_IDLE_S: a

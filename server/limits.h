@@ -28,7 +28,18 @@ struct ServerLimits {
   /// `--max-streams`: a Stream call opened while this many are open ends at
   /// once with RESOURCE_EXHAUSTED.
   size_t max_streams = 1024;
+  /// `--max-subjects-per-stream`: the speed rule keeps the histories of at
+  /// most this many (limit set, subject) pairs per Stream call; the least
+  /// recently used is dropped first (its next frame is a first frame).
+  size_t max_subjects_per_stream = 4096;
+  /// `--speed-max-gap-ms`: not a resource limit but the speed rule's gap,
+  /// passed with them: a frame more than this after the subject's previous
+  /// frame gets no speed verdict (a dropped connection, a lag spike).
+  int64_t speed_max_gap_ms = 250;
 };
+
+/// The longest FrameBatch.subject accepted, in bytes.
+inline constexpr size_t kMaxSubjectBytes = 256;
 
 }  // namespace jointlimits::server
 

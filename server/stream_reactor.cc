@@ -85,7 +85,8 @@ StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
       auth_(auth),
       limits_(limits),
       metrics_(metrics),
-      cache_(registry) {
+      cache_(registry),
+      histories_(limits.max_subjects_per_stream) {
   std::lock_guard<std::mutex> lock(mu_);
   for (size_t i = 0; i < kPipelineDepth; ++i) {
     free_.push_back(std::make_unique<v1::FrameResult>());
@@ -144,8 +145,8 @@ void StreamReactor::OnReadDone(bool ok) {
 
   // One snapshot for the whole batch: it is evaluated against one version.
   PendingOps ops;
-  const absl::Status status =
-      EvaluateBatch(cache_.Get(), request_, result.get(), limits_, metrics_);
+  const absl::Status status = EvaluateBatch(
+      cache_.Get(), request_, result.get(), limits_, metrics_, &histories_);
   if (!status.ok()) {
     SetBatchError(request_.seq(), status, result.get());
     LogRejectedBatch(peer_, request_.limit_set(), request_.seq(), status);

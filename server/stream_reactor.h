@@ -21,6 +21,7 @@
 #include "server/registry.h"
 #include "server/serving_state.h"
 #include "server/stream_tracker.h"
+#include "server/subject_histories.h"
 
 namespace jointlimits::server {
 
@@ -102,6 +103,8 @@ class StreamReactor final
   // or by Start before the first read.
   v1::FrameBatch request_;
   SnapshotCache cache_;
+  /// The speed rule's per-subject histories of this call.
+  SubjectHistories histories_;
   /// The call's `authorization` metadata, and the Authorizer's generation
   /// it was last checked at.
   std::optional<std::string> authorization_;

@@ -44,6 +44,7 @@ LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set) {
     if (in.has_twist()) {
       out.twist = TwistRange{in.twist().min_deg(), in.twist().max_deg()};
     }
+    out.max_speed_deg_s = in.max_speed_deg_s();
   }
   return spec;
 }

@@ -5,6 +5,15 @@ target_link_libraries(jointlimits_server_lib_test
 add_test(NAME server.unit COMMAND jointlimits_server_lib_test)
 set_tests_properties(server.unit PROPERTIES LABELS "server;unit" TIMEOUT 60)
 
+# The speed rule's per-stream subject map (LRU, bytes per subject); its own
+# binary, since it counts every operator new.
+add_executable(jointlimits_subject_histories_test subject_histories_test.cc)
+target_link_libraries(jointlimits_subject_histories_test
+  PRIVATE jointlimits_server_lib GTest::gtest_main)
+add_test(NAME server.subject_histories COMMAND jointlimits_subject_histories_test)
+set_tests_properties(server.subject_histories PROPERTIES
+  LABELS "server;unit" TIMEOUT 60)
+
 # Tokens, the loopback rule, limits and the read-only directory.
 add_executable(jointlimits_server_security_test security_lib_test.cc)
 target_link_libraries(jointlimits_server_security_test
