@@ -21,7 +21,10 @@ import math
 import sys
 import tempfile
 import zlib
+from collections import OrderedDict
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -32,6 +35,7 @@ from jlref import NEAREST, RADIAL  # noqa: E402
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 FORMAT = "jointlimits-vectors/1"
+STREAMS = "streams"  # the Stream cases' subdirectory (stream_vectors.py)
 
 TOLERANCES = {
     "angle_tol_deg": 1e-4,       # clamped rotations and excess angles
@@ -126,6 +130,8 @@ def joint_json(j):
         if j.twist[1] != 0:
             t["maxDeg"] = num(j.twist[1])
         d["twist"] = t
+    if j.max_speed:
+        d["maxSpeedDegS"] = num(j.max_speed)
     return d
 
 
@@ -135,7 +141,8 @@ def snake_case(obj):
              "polarDeg": "polar_deg", "azimuthDeg": "azimuth_deg",
              "halfAngleXDeg": "half_angle_x_deg",
              "halfAngleYDeg": "half_angle_y_deg",
-             "minDeg": "min_deg", "maxDeg": "max_deg"}
+             "minDeg": "min_deg", "maxDeg": "max_deg",
+             "maxSpeedDegS": "max_speed_deg_s"}
     if isinstance(obj, dict):
         return {names.get(k, k): snake_case(v) for k, v in obj.items()}
     if isinstance(obj, list):
@@ -229,6 +236,48 @@ def random_inputs(rng, joints, frames):
 
 # -- one case ----------------------------------------------------------------------
 
+def sensitivity(joint, q, r0, projection):
+    """(s, flips): the largest change of the outputs under the input
+    perturbations, and whether one of them changes the verdict."""
+    q = np.asarray(q, float)
+    step = PERTURBATION * float(np.linalg.norm(q))
+    s, flips = 0.0, False
+    for k in range(4):
+        qp = q.copy()
+        qp[k] += step
+        r = jlref.evaluate(joint, qp, projection, margins=False)
+        if (r.status ^ r0.status) & 3:
+            flips = True
+            continue
+        s = max(s, abs(r.swing_excess - r0.swing_excess),
+                abs(r.twist_excess - r0.twist_excess),
+                jlref.rotation_angle(r.clamped, r0.clamped))
+    return s, flips
+
+
+@dataclass
+class PoseFlags:
+    nb: int       # near_boundary
+    n180: int     # near_180
+    tie: int      # near_tie
+    loose: Optional[float]  # loose_tol_deg, or None
+
+
+def pose_flags(joint, q, r, projection):
+    """The comparison flags of one input quaternion (its pose Result r)."""
+    tol = TOLERANCES
+    valid = not r.status & jlref.INVALID_INPUT
+    s, flips = sensitivity(joint, q, r, projection) if valid else (0.0, False)
+    near_180 = valid and r.psi > 180.0 - tol["near_180_deg"]
+    tie = valid and (r.nearest_tie < tol["near_boundary_deg"] or
+                     r.twist_tie < tol["near_boundary_deg"])
+    loose = SENSITIVITY_FACTOR * s
+    keep = loose > 2 * tol["angle_tol_deg"] and not (near_180 or tie)
+    nb = int(valid and (flips or r.swing_margin < tol["near_boundary_deg"] or
+                        r.twist_margin < tol["near_boundary_deg"]))
+    return PoseFlags(nb, int(near_180), int(tie), ceil2(loose) if keep else None)
+
+
 class Case:
     def __init__(self, name, description, joints, rotations, projection=RADIAL,
                  clamp=True, report_excess=True, snake=False, limit_set=None):
@@ -244,49 +293,23 @@ class Case:
                          "joints": [joint_json(j) for j in joints]}
         self.limit_set = snake_case(limit_set) if snake else limit_set
 
-    def sensitivity(self, joint, q, r0):
-        """(s, flips): the largest change of the outputs under the input
-        perturbations, and whether one of them changes the verdict."""
-        q = np.asarray(q, float)
-        step = PERTURBATION * float(np.linalg.norm(q))
-        s, flips = 0.0, False
-        for k in range(4):
-            qp = q.copy()
-            qp[k] += step
-            r = jlref.evaluate(joint, qp, self.projection, margins=False)
-            if (r.status ^ r0.status) & 3:
-                flips = True
-                continue
-            s = max(s, abs(r.swing_excess - r0.swing_excess),
-                    abs(r.twist_excess - r0.twist_excess),
-                    jlref.rotation_angle(r.clamped, r0.clamped))
-        return s, flips
-
     def evaluate(self):
-        tol = TOLERANCES
         out = {k: [] for k in ("status", "swing", "twist", "rot", "nb", "n180",
                                "tie", "loose")}
         for frame in self.rotations:
             assert len(frame) == len(self.joints)
             for j, q in zip(self.joints, frame):
                 r = jlref.evaluate(j, q, self.projection)
-                valid = not r.status & jlref.INVALID_INPUT
-                s, flips = self.sensitivity(j, q, r) if valid else (0.0, False)
-                near_180 = valid and r.psi > 180.0 - tol["near_180_deg"]
-                tie = valid and (r.nearest_tie < tol["near_boundary_deg"] or
-                                 r.twist_tie < tol["near_boundary_deg"])
-                loose = SENSITIVITY_FACTOR * s
-                if loose > 2 * tol["angle_tol_deg"] and not (near_180 or tie):
-                    out["loose"].append((len(out["status"]), ceil2(loose)))
+                fl = pose_flags(j, q, r, self.projection)
+                if fl.loose is not None:
+                    out["loose"].append((len(out["status"]), fl.loose))
                 out["status"].append(r.status)
                 out["swing"].append(r.swing_excess)
                 out["twist"].append(r.twist_excess)
                 out["rot"].append(r.clamped)
-                out["nb"].append(int(valid and (
-                    flips or r.swing_margin < tol["near_boundary_deg"] or
-                    r.twist_margin < tol["near_boundary_deg"])))
-                out["n180"].append(int(near_180))
-                out["tie"].append(int(tie))
+                out["nb"].append(fl.nb)
+                out["n180"].append(fl.n180)
+                out["tie"].append(fl.tie)
         return out
 
     def to_json(self):
@@ -612,9 +635,14 @@ def all_cases():
             edge_cases() + option_cases() + example_cases())
 
 
-def write(out_dir):
+def stream_cases():
+    """The Stream cases (speed rule, subjects): stream_vectors.py."""
+    import stream_vectors  # imports this module: loaded on first use
+    return stream_vectors.all_cases()
+
+
+def write_dir(out_dir, cases):
     out_dir.mkdir(parents=True, exist_ok=True)
-    cases = all_cases()
     names = [c.name for c in cases]
     assert len(set(names)) == len(names), "duplicate case names"
     for old in out_dir.glob("*.json"):
@@ -628,6 +656,11 @@ def write(out_dir):
         total_b += len(text)
     print(f"{len(cases)} cases, {total_q} quaternions, {total_b} bytes "
           f"in {out_dir}")
+
+
+def write(out_dir):
+    write_dir(out_dir, all_cases())
+    write_dir(out_dir / STREAMS, stream_cases())
 
 
 # -- the staleness check ---------------------------------------------------------------
@@ -649,6 +682,11 @@ def write(out_dir):
 # to 2 significant digits) to within one step of that rounding.
 REGEN_TOL_DEG = 1e-6
 TOLERANT = ("swing_excess_deg", "twist_excess_deg", "rotations")
+# The stream cases' speed figures (deg/s) are angles over the frame gap:
+# they may move by REGEN_TOL_DEG over the shortest gap of a case, at most
+# 1 / 1e-3 s. Their tolerances (speed_tol_deg_s) likewise.
+REGEN_TOL_DEG_S = REGEN_TOL_DEG * 1e3
+TOLERANT_SPEED = ("speed_excess_deg_s",)
 
 
 def print_quantum(v):
@@ -671,6 +709,10 @@ def compare_case(old, new):
                 problems.append(f"expected: keys differ: {sorted(set(a) ^ set(b))}")
                 continue
             for k in sorted(a):
+                if k in TOLERANT_SPEED:
+                    problems += compare_numbers(f"expected.{k}", a[k], b[k],
+                                                REGEN_TOL_DEG_S)
+                    continue
                 if k not in TOLERANT:
                     if a[k] != b[k]:
                         diff = [i for i, (x, y) in enumerate(zip(a[k], b[k])) if x != y]
@@ -699,6 +741,17 @@ def compare_case(old, new):
                         if not dev <= allowed:
                             problems.append(f"expected.{k}[{i}] moved by {dev:.3g} deg "
                                             f"(allowed {allowed:.3g})")
+        elif key == "batches":
+            # Stream cases: every batch is compared like a case.
+            if len(a) != len(b):
+                problems.append(f"batches: {len(a)} vs {len(b)}")
+                continue
+            for i, (x, y) in enumerate(zip(a, b)):
+                p, dev = compare_case(x, y)
+                problems += [f"batches[{i}].{q}" for q in p]
+                worst = max(worst, dev)
+        elif key == "speed_tol_deg_s":
+            problems += compare_numbers(key, a, b, REGEN_TOL_DEG_S)
         elif key == "loose_tol_deg":
             if set(a) != set(b):
                 problems.append(f"loose_tol_deg: indices differ: {sorted(set(a) ^ set(b))}")
@@ -712,11 +765,30 @@ def compare_case(old, new):
     return problems, worst
 
 
+def compare_numbers(what, a, b, tol):
+    """Problems of two lists of numbers that must agree within tol (plus the
+    quantum of their printing)."""
+    if len(a) != len(b):
+        return [f"{what}: length {len(a)} vs {len(b)}"]
+    out = []
+    for i, (x, y) in enumerate(zip(a, b)):
+        allowed = tol + max(print_quantum(x), print_quantum(y))
+        if not abs(x - y) <= allowed:
+            out.append(f"{what}[{i}] moved by {abs(x - y):.3g} (allowed {allowed:.3g})")
+    return out
+
+
+def vector_paths(root):
+    """name -> path of every vector file: the cases and the stream cases."""
+    return {p.relative_to(root).as_posix(): p
+            for p in sorted(root.glob("*.json")) + sorted(root.glob(STREAMS + "/*.json"))}
+
+
 def compare_dirs(committed, fresh, limit=10):
     """0 when every vector file of `fresh` matches `committed` (the rules
     above); prints what differs."""
-    old = {p.name: p for p in committed.glob("*.json")}
-    new = {p.name: p for p in fresh.glob("*.json")}
+    old = vector_paths(committed)
+    new = vector_paths(fresh)
     bad, worst, identical = [], 0.0, 0
     for n in sorted(set(new) | set(old)):
         if n not in old or n not in new:
