@@ -48,6 +48,7 @@ set(JOINTLIMITS_SERVER_PYTESTS
   store
   evaluate
   stream
+  speed
   lifecycle
   tls
   auth

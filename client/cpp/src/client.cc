@@ -51,6 +51,9 @@ v1::FrameBatch MakeBatch(std::string_view set, uint32_t frame_count,
   batch.set_clamp(options.clamp);
   batch.set_projection(options.projection);
   batch.set_report_excess(options.report_excess);
+  batch.set_subject(options.subject);
+  batch.mutable_frame_time_us()->Add(options.frame_time_us.begin(),
+                                     options.frame_time_us.end());
   return batch;
 }
 

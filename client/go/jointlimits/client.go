@@ -34,6 +34,7 @@ const (
 	TwistOutside = 1 << 1 // twist outside its range
 	Renormalized = 1 << 2 // |norm - 1| > 1e-3: the input was renormalized
 	InvalidInput = 1 << 3 // non-finite or (near-)zero: clamped to the rest pose
+	TooFast      = 1 << 4 // faster than max_speed_deg_s since the subject's previous frame
 )
 
 // DefaultMaxMessageBytes is the largest message the Client sends or receives
@@ -189,7 +190,13 @@ func (c *Client) Delete(ctx context.Context, name string, expectedVersion uint64
 type EvaluateOptions struct {
 	Clamp        bool          // also return the clamped rotations
 	Projection   pb.Projection // how an outside rotation is pulled back
-	ReportExcess bool          // also return the swing and twist excess (degrees)
+	ReportExcess bool          // also return the swing and twist excess (degrees), and the speed excess with FrameTimeUs
+	// Subject names whose frames these are: a Stream keeps the speed rule's
+	// history per limit set and subject.
+	Subject string
+	// FrameTimeUs holds one timestamp per frame, microseconds, increasing
+	// within the subject: it turns the speed rule on (nil: checked without).
+	FrameTimeUs []int64
 }
 
 // NewBatch builds a FrameBatch for set from frames x joints x 4 floats
@@ -202,6 +209,8 @@ func NewBatch(set string, frames uint32, rotations []float32, opts EvaluateOptio
 		Clamp:        opts.Clamp,
 		Projection:   opts.Projection,
 		ReportExcess: opts.ReportExcess,
+		Subject:      opts.Subject,
+		FrameTimeUs:  opts.FrameTimeUs,
 	}
 }
 

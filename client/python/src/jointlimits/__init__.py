@@ -13,6 +13,7 @@ from jointlimits.client import (
     STATUS_INVALID_INPUT,
     STATUS_RENORMALIZED,
     STATUS_SWING_OUTSIDE,
+    STATUS_TOO_FAST,
     STATUS_TWIST_OUTSIDE,
     Batch,
     Client,
@@ -39,4 +40,5 @@ __all__ = [
     "STATUS_TWIST_OUTSIDE",
     "STATUS_RENORMALIZED",
     "STATUS_INVALID_INPUT",
+    "STATUS_TOO_FAST",
 ]

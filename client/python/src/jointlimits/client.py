@@ -29,6 +29,7 @@ __all__ = [
     "STATUS_TWIST_OUTSIDE",
     "STATUS_RENORMALIZED",
     "STATUS_INVALID_INPUT",
+    "STATUS_TOO_FAST",
 ]
 
 # Bits of the per-(frame, joint) status byte.
@@ -36,6 +37,7 @@ STATUS_SWING_OUTSIDE = 1  #: the swing lies outside its boundary
 STATUS_TWIST_OUTSIDE = 2  #: the twist lies outside its range
 STATUS_RENORMALIZED = 4   #: the input was not unit length and was renormalized
 STATUS_INVALID_INPUT = 8  #: non-finite or near-zero input (rest pose returned)
+STATUS_TOO_FAST = 16      #: faster than max_speed_deg_s since the subject's last frame
 
 # Batches and results can be large: allow 256 MiB messages (the server's own
 # limit is its --max-message-mb).
@@ -107,6 +109,9 @@ class EvalResult:
         seq: the batch's sequence number (in a stream, 1 for the first).
         error: for stream(..., raise_errors=False), the rejection of this
             batch (then every array is empty); otherwise None.
+        speed_excess_deg_s: (frames, joints) float32 degrees per second above
+            each joint's max_speed_deg_s (0 within it or without a verdict),
+            or None unless report_excess was asked with frame_time_us.
     """
 
     status: np.ndarray
@@ -117,22 +122,35 @@ class EvalResult:
     limit_set_version: int
     seq: int = 0
     error: Optional[JointLimitsError] = None
+    speed_excess_deg_s: Optional[np.ndarray] = None
 
     @property
     def outside(self) -> np.ndarray:
         """(frames, joints) bool: swing or twist outside its limit."""
         return (self.status & (STATUS_SWING_OUTSIDE | STATUS_TWIST_OUTSIDE)) != 0
 
+    @property
+    def too_fast(self) -> np.ndarray:
+        """(frames, joints) bool: faster than the joint's speed limit."""
+        return (self.status & STATUS_TOO_FAST) != 0
+
 
 @dataclass(frozen=True)
 class Batch:
-    """One batch for Client.stream: the same arguments as Client.evaluate."""
+    """One batch for Client.stream: the same arguments as Client.evaluate.
+
+    subject names whose frames these are (the speed rule keeps a history
+    per limit set and subject on a stream); frame_time_us, one timestamp per
+    frame in microseconds, increasing within the subject, turns the speed
+    rule on for the batch (None: checked without it)."""
 
     limit_set: str
     rotations: Any  # array-like of shape (frames, joints, 4)
     clamp: bool = False
     projection: Projection = Projection.RADIAL
     report_excess: bool = False
+    subject: str = ""
+    frame_time_us: Any = None  # array-like of frames int64, or None
 
 
 def load_limit_set(path: Union[str, "os.PathLike[str]"]) -> pb.LimitSet:
@@ -166,13 +184,17 @@ def _make_batch(seq: int, b: Batch) -> "tuple[pb.FrameBatch, tuple[int, int]]":
     r = _as_rotations(b.rotations)
     msg = pb.FrameBatch(seq=seq, limit_set=b.limit_set, frame_count=r.shape[0],
                         clamp=bool(b.clamp), projection=int(b.projection),
-                        report_excess=bool(b.report_excess))
+                        report_excess=bool(b.report_excess),
+                        subject=b.subject)
     msg.rotations.extend(r.ravel().tolist())
+    if b.frame_time_us is not None:
+        t = np.asarray(b.frame_time_us, dtype=np.int64).ravel()
+        msg.frame_time_us.extend(t.tolist())
     return msg, (r.shape[0], r.shape[1])
 
 
 def _result(msg: pb.FrameResult, shape: "tuple[int, int]", clamp: bool,
-            report_excess: bool) -> EvalResult:
+            report_excess: bool, timed: bool = False) -> EvalResult:
     frames, joints = shape
     n = frames * joints
 
@@ -190,12 +212,17 @@ def _result(msg: pb.FrameResult, shape: "tuple[int, int]", clamp: bool,
         check("twist_excess_deg", len(msg.twist_excess_deg), n)
         swing = np.asarray(msg.swing_excess_deg, dtype=np.float32).reshape(frames, joints)
         twist = np.asarray(msg.twist_excess_deg, dtype=np.float32).reshape(frames, joints)
+    speed = None
+    if report_excess and timed:
+        check("speed_excess_deg_s", len(msg.speed_excess_deg_s), n)
+        speed = np.asarray(msg.speed_excess_deg_s, dtype=np.float32).reshape(frames, joints)
     if clamp:
         check("rotations", len(msg.rotations), 4 * n)
         rotations = np.asarray(msg.rotations, dtype=np.float32).reshape(frames, joints, 4)
     return EvalResult(status=status, swing_excess_deg=swing, twist_excess_deg=twist,
                       rotations=rotations, violating_frames=msg.violating_frames,
-                      limit_set_version=msg.limit_set_version, seq=msg.seq)
+                      limit_set_version=msg.limit_set_version, seq=msg.seq,
+                      speed_excess_deg_s=speed)
 
 
 class Client:
@@ -266,7 +293,8 @@ class Client:
 
     def evaluate(self, limit_set: str, rotations: Any, clamp: bool = False,
                  projection: Projection = Projection.RADIAL,
-                 report_excess: bool = False) -> EvalResult:
+                 report_excess: bool = False, *, subject: str = "",
+                 frame_time_us: Any = None) -> EvalResult:
         """Checks (and optionally clamps) frames of joint rotations.
 
         Args:
@@ -275,7 +303,13 @@ class Client:
                 (x, y, z, w), joints in the set's order.
             clamp: also return the clamped rotations.
             projection: how clamping moves an outside swing.
-            report_excess: also return the swing and twist excess in degrees.
+            report_excess: also return the swing and twist excess in degrees
+                (and the speed excess, with frame_time_us).
+            subject: whose frames these are (see Batch).
+            frame_time_us: one timestamp per frame (microseconds,
+                increasing): the speed rule within this batch (its first
+                frame has no verdict; a Stream remembers each subject's last
+                frame instead).
 
         Returns:
             An EvalResult whose arrays have the leading shape (frames, joints).
@@ -286,9 +320,11 @@ class Client:
                 (joint count differs from the set's).
         """
         msg, shape = _make_batch(0, Batch(limit_set, rotations, clamp,
-                                          projection, report_excess))
+                                          projection, report_excess, subject,
+                                          frame_time_us))
         resp = self._call(self._constraints.Evaluate, msg)
-        return _result(resp, shape, clamp, report_excess)
+        return _result(resp, shape, clamp, report_excess,
+                       len(msg.frame_time_us) > 0)
 
     def stream(self, batches: Iterable[Batch], *, raise_errors: bool = True,
                timeout: Optional[float] = None) -> Iterator[EvalResult]:
@@ -314,7 +350,8 @@ class Client:
                 for seq, b in zip(itertools.count(1), batches):
                     msg, shape = _make_batch(seq, b)
                     shapes[seq] = shape
-                    options[seq] = (bool(b.clamp), bool(b.report_excess))
+                    options[seq] = (bool(b.clamp), bool(b.report_excess),
+                                    len(msg.frame_time_us) > 0)
                     yield msg
             except Exception as e:  # noqa: BLE001 - re-raised below
                 bad_input.append(e)
@@ -328,7 +365,7 @@ class Client:
                         grpc.StatusCode.INTERNAL,
                         f"stream result seq {resp.seq}, expected {expected_seq}")
                 shape = shapes.pop(resp.seq)
-                clamp, report_excess = options.pop(resp.seq)
+                clamp, report_excess, timed = options.pop(resp.seq)
                 expected_seq += 1
                 if resp.HasField("error"):
                     err = JointLimitsError(_status_code(resp.error.code),
@@ -338,7 +375,7 @@ class Client:
                     empty = np.zeros((0, 0), dtype=np.uint8)
                     yield EvalResult(empty, None, None, None, 0, 0, resp.seq, err)
                     continue
-                yield _result(resp, shape, clamp, report_excess)
+                yield _result(resp, shape, clamp, report_excess, timed)
             if bad_input:
                 raise bad_input[0]
             if shapes:

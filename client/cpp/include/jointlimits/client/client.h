@@ -49,6 +49,9 @@ inline constexpr uint8_t kTwistOutside = 1u << 1;  ///< t outside its range
 inline constexpr uint8_t kRenormalized = 1u << 2;
 /// Non-finite or (near-)zero input: clamped to the rest pose, no excess.
 inline constexpr uint8_t kInvalidInput = 1u << 3;
+/// The joint turned faster than its max_speed_deg_s since the subject's
+/// previous frame (only with timestamps: EvaluateOptions::frame_time_us).
+inline constexpr uint8_t kTooFast = 1u << 4;
 
 /// How a Client reaches the server.
 struct ClientOptions {
@@ -72,8 +75,16 @@ struct EvaluateOptions {
   bool clamp = false;
   /// How an outside rotation is pulled back (when clamp).
   v1::Projection projection = v1::PROJECTION_RADIAL;
-  /// Also return the swing and twist excess in degrees.
+  /// Also return the swing and twist excess in degrees (and, with
+  /// frame_time_us, the speed excess in degrees per second).
   bool report_excess = false;
+  /// Whose frames these are: a Stream keeps the speed rule's history per
+  /// limit set and subject.
+  std::string subject = {};
+  /// One timestamp per frame, microseconds, increasing within the subject:
+  /// turns the speed rule on for the batch (empty: checked without it).
+  /// Not owned: must outlive the MakeBatch or Evaluate call.
+  std::span<const int64_t> frame_time_us = {};
 };
 
 /// A stream session's knobs.
