@@ -79,6 +79,7 @@ TEST(ConvertTest, FieldByField) {
   c->set_joint("c");
   c->mutable_ellipse()->set_half_angle_x_deg(11);
   c->mutable_ellipse()->set_half_angle_y_deg(22);
+  c->set_max_speed_deg_s(720.5);
 
   LimitSetSpec spec = ToLimitSetSpec(set);
   ASSERT_EQ(spec.joints.size(), 3u);
@@ -103,6 +104,8 @@ TEST(ConvertTest, FieldByField) {
   EXPECT_EQ(sb.twist->max_deg, 15);
   ASSERT_TRUE(std::holds_alternative<SwingEllipse>(spec.joints[2].swing));
   EXPECT_EQ(std::get<SwingEllipse>(spec.joints[2].swing).half_angle_y_deg, 22);
+  EXPECT_EQ(sa.max_speed_deg_s, 0.0);  // unset: no speed limit
+  EXPECT_EQ(spec.joints[2].max_speed_deg_s, 720.5);
 }
 
 TEST(ConvertTest, Projection) {
