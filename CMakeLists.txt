@@ -32,6 +32,8 @@ if(JOINTLIMITS_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(motion)
+add_subdirectory(fit)
 add_subdirectory(proto)
 add_subdirectory(wire)
 add_subdirectory(server)

@@ -1,4 +1,6 @@
 add_subdirectory(core)
+add_subdirectory(motion)
+add_subdirectory(fit)
 add_subdirectory(server)
 add_subdirectory(wire)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/conformance/CMakeLists.txt)
