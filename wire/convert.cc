@@ -1,5 +1,7 @@
 #include "wire/convert.h"
 
+#include <variant>
+
 #include "absl/strings/str_cat.h"
 
 namespace jointlimits::wire {
@@ -47,6 +49,44 @@ LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set) {
     out.max_speed_deg_s = in.max_speed_deg_s();
   }
   return spec;
+}
+
+namespace {
+
+void SetQuat(const WireQuat& q, v1::Quat* out) {
+  out->set_x(q.x);
+  out->set_y(q.y);
+  out->set_z(q.z);
+  out->set_w(q.w);
+}
+
+}  // namespace
+
+v1::LimitSet FromLimitSetSpec(const LimitSetSpec& spec) {
+  v1::LimitSet set;
+  set.set_name(spec.name);
+  for (const JointLimitSpec& in : spec.joints) {
+    v1::JointLimit* out = set.add_joints();
+    out->set_joint(in.joint);
+    SetQuat(in.parent_frame, out->mutable_parent_frame());
+    SetQuat(in.child_frame, out->mutable_child_frame());
+    if (const auto* polygon = std::get_if<SwingPolygon>(&in.swing)) {
+      v1::SwingPolygon* p = out->mutable_polygon();
+      for (const KeyOrientation& v : polygon->vertices) {
+        v1::KeyOrientation* k = p->add_vertices();
+        k->set_polar_deg(v.polar_deg);
+        k->set_azimuth_deg(v.azimuth_deg);
+      }
+    } else if (const auto* ellipse = std::get_if<SwingEllipse>(&in.swing)) {
+      out->mutable_ellipse()->set_half_angle_x_deg(ellipse->half_angle_x_deg);
+      out->mutable_ellipse()->set_half_angle_y_deg(ellipse->half_angle_y_deg);
+    }
+    if (in.twist) {
+      out->mutable_twist()->set_min_deg(in.twist->min_deg);
+      out->mutable_twist()->set_max_deg(in.twist->max_deg);
+    }
+  }
+  return set;
 }
 
 absl::StatusOr<Projection> ToProjection(int projection) {

@@ -21,6 +21,11 @@ WireQuat FrameOrIdentity(bool has_frame, const v1::Quat& frame);
 /// an unset swing is unlimited, an unset twist is unlimited.
 LimitSetSpec ToLimitSetSpec(const v1::LimitSet& set);
 
+/// The other way, for the tools that make limit sets (fit): the wire message
+/// of a spec, field by field; frames always set (both hold (x, y, z, w)),
+/// SwingNone and an absent twist left unset.
+v1::LimitSet FromLimitSetSpec(const LimitSetSpec& spec);
+
 /// The core's projection for a wire value; INVALID_ARGUMENT naming the field
 /// `projection` for a value the enum does not define.
 absl::StatusOr<Projection> ToProjection(int projection);

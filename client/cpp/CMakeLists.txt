@@ -17,10 +17,14 @@ add_library(jointlimits_cli_support STATIC cli/pose_csv.cc)
 target_include_directories(jointlimits_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jointlimits_cli_support PUBLIC absl::status absl::statusor absl::strings)
 
-add_executable(jointlimits cli/main.cc)
+add_executable(jointlimits
+  cli/main.cc
+  cli/check_bvh.cc
+  cli/fit_command.cc
+  cli/import_command.cc)
 target_link_libraries(jointlimits PRIVATE
   jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
-  CLI11::CLI11 absl::str_format)
+  jointlimits_motion jointlimits_fit CLI11::CLI11 absl::str_format)
 install(TARGETS jointlimits RUNTIME DESTINATION bin)
 
 add_executable(jointlimits-client-example examples/evaluate_example.cc)

@@ -108,6 +108,42 @@ TEST(ConvertTest, FieldByField) {
   EXPECT_EQ(spec.joints[2].max_speed_deg_s, 720.5);
 }
 
+// A spec made by a tool (fit) becomes a message and comes back the same.
+TEST(ConvertTest, FromSpecRoundTrips) {
+  LimitSetSpec spec;
+  spec.name = "fitted";
+  JointLimitSpec polygon;
+  polygon.joint = "knee";
+  polygon.parent_frame = {0.1f, 0.2f, 0.3f, 0.927362f};
+  polygon.child_frame = {0.0f, 0.0f, 0.0f, 1.0f};
+  polygon.swing = SwingPolygon{{{10.5, -170.0}, {20.0, -50.25}, {30.0, 60.0}}};
+  polygon.twist = TwistRange{-12.5, 12.5};
+  JointLimitSpec ellipse;
+  ellipse.joint = "neck";
+  ellipse.swing = SwingEllipse{30.0, 45.0};
+  JointLimitSpec none;
+  none.joint = "free";
+  spec.joints = {polygon, ellipse, none};
+  const v1::LimitSet set = FromLimitSetSpec(spec);
+  EXPECT_EQ(set.joints(0).polygon().vertices(1).azimuth_deg(), -50.25);
+  EXPECT_TRUE(set.joints(1).has_ellipse());
+  EXPECT_FALSE(set.joints(2).has_twist());
+  EXPECT_EQ(set.joints(2).swing_case(), v1::JointLimit::SWING_NOT_SET);
+  const LimitSetSpec back = ToLimitSetSpec(set);
+  ASSERT_EQ(back.joints.size(), 3u);
+  EXPECT_EQ(back.name, "fitted");
+  EXPECT_EQ(back.joints[0].parent_frame.w, 0.927362f);
+  EXPECT_EQ(back.joints[0].parent_frame.x, 0.1f);
+  const auto& v = std::get<SwingPolygon>(back.joints[0].swing).vertices;
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[2].polar_deg, 30.0);
+  EXPECT_EQ(back.joints[0].twist->min_deg, -12.5);
+  EXPECT_EQ(std::get<SwingEllipse>(back.joints[1].swing).half_angle_y_deg,
+            45.0);
+  EXPECT_TRUE(std::holds_alternative<SwingNone>(back.joints[2].swing));
+  EXPECT_FALSE(back.joints[2].twist.has_value());
+}
+
 TEST(ConvertTest, Projection) {
   EXPECT_EQ(*ToProjection(v1::PROJECTION_RADIAL), Projection::kRadial);
   EXPECT_EQ(*ToProjection(v1::PROJECTION_NEAREST), Projection::kNearest);

@@ -7,9 +7,13 @@
 //     list [--json]
 //     delete NAME [--expected-version N]
 //     check (--set NAME | --limits FILE.json) --in poses.csv --out result.csv
+//     check (--set NAME | --limits FILE.json) --bvh CLIP.bvh [--out result.csv]
 //     clamp (--set NAME | --limits FILE.json) --in poses.csv --out result.csv
 //           [--projection radial|nearest]
 //     health [--service NAME]
+//     import CLIP.bvh --out poses.csv
+//     fit CLIP.bvh [CLIP.bvh ...] --out set.json [--name NAME] [--joints A,B]
+//         [--vertices N] [--coverage F] [--margin-deg D] [--report FILE]
 //
 // Exit codes: cli/exit_codes.h and client/cpp/README.md.
 #include <cstdint>
@@ -27,7 +31,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "cli/check_bvh.h"
 #include "cli/exit_codes.h"
+#include "cli/fit_command.h"
+#include "cli/import_command.h"
 #include "cli/pose_csv.h"
 #include "google/protobuf/util/json_util.h"
 #include "jointlimits/client/client.h"
@@ -50,6 +57,7 @@ struct EvalFlags {
   std::string set;
   std::string limits;
   std::string in;
+  std::string bvh;  // a BVH clip instead of --in
   std::string out;
   std::string projection = "radial";
   uint32_t batch_frames = 512;
@@ -183,8 +191,19 @@ int RunHealth(const GlobalFlags& g, const std::string& service) {
 struct Evaluation {
   PoseResults results;
   uint32_t violating_frames = 0;
-  std::string against;  // "set NAME version V" or "FILE"
+  std::string against;              // "set NAME version V" or "FILE"
+  std::vector<std::string> joints;  // the set's, in its order
+  std::vector<std::string> absent;  // --bvh: the set's joints the clip lacks
 };
+
+// The poses of --in (CSV) or --bvh, for the set's joints.
+absl::StatusOr<PoseTable> LoadPoses(const EvalFlags& e,
+                                    const std::vector<std::string>& joints,
+                                    Evaluation* ev) {
+  ev->joints = joints;
+  if (!e.bvh.empty()) return ReadBvhPoses(e.bvh, joints, &ev->absent);
+  return ReadPoseCsv(e.in, joints);
+}
 
 bool CheckSize(size_t got, size_t want, const char* field, Failure* f) {
   if (got == want) return true;
@@ -205,7 +224,7 @@ std::optional<Failure> EvaluateLocal(const EvalFlags& e, bool clamp,
                    absl::StrCat(e.limits, ": invalid limit set: ",
                                 compiled.status().message())};
   }
-  auto poses = ReadPoseCsv(e.in, (*compiled)->joint_names());
+  auto poses = LoadPoses(e, (*compiled)->joint_names(), ev);
   if (!poses.ok()) return InputFailure(poses.status());
   *table = *std::move(poses);
   const size_t n = table->frames.size() * table->joint_count;
@@ -238,7 +257,7 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
   if (!set.ok()) return RpcFailure(set.status(), g);
   std::vector<std::string> joints;
   for (const v1::JointLimit& j : set->joints()) joints.push_back(j.joint());
-  auto poses = ReadPoseCsv(e.in, joints);
+  auto poses = LoadPoses(e, joints, ev);
   if (!poses.ok()) return InputFailure(poses.status());
   *table = *std::move(poses);
   const size_t jc = table->joint_count;
@@ -348,6 +367,13 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
                  "give exactly one of --set NAME (on the server) "
                  "or --limits FILE.json (local)"});
   }
+  if (e.in.empty() == e.bvh.empty()) {
+    return Fail(
+        {kExitUsage, "give exactly one of --in poses.csv or --bvh CLIP.bvh"});
+  }
+  if (e.out.empty() && e.bvh.empty()) {
+    return Fail({kExitUsage, "--out is required with --in"});
+  }
   const bool nearest = e.projection == "nearest";
   PoseTable table;
   Evaluation ev;
@@ -371,17 +397,26 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
     if (s & kStatusInvalidInput) ++invalid;
     if (s & kStatusRenormalized) ++renormalized;
   }
-  absl::Status written =
-      WriteTextFile(e.out, FormatResultCsv(table, ev.results));
-  if (!written.ok()) return Fail({kExitOutput, std::string(written.message())});
+  if (!e.out.empty()) {
+    absl::Status written =
+        WriteTextFile(e.out, FormatResultCsv(table, ev.results));
+    if (!written.ok()) {
+      return Fail({kExitOutput, std::string(written.message())});
+    }
+  }
 
   std::ostream& summary = e.out == "-" ? std::cerr : std::cout;
+  if (!e.bvh.empty()) {
+    summary << FormatBvhCheckSummary(table, ev.results, ev.joints, ev.absent);
+  }
   summary << absl::StrFormat(
       "%s: %d rotations in %d frames against %s: %d outside, %d invalid, %d "
       "renormalized, %d frame(s) violating; wrote %s\n",
       clamp ? "clamp" : "check", table.rows.size(), table.frames.size(),
       ev.against, outside, invalid, renormalized, ev.violating_frames,
-      e.out == "-" ? "<stdout>" : e.out);
+      e.out.empty()  ? "nothing"
+      : e.out == "-" ? "<stdout>"
+                     : e.out);
   if (!clamp && (outside > 0 || invalid > 0)) return kExitOutside;
   return kExitOk;
 }
@@ -394,12 +429,17 @@ void AddEvalFlags(CLI::App* cmd, EvalFlags* e, bool clamp) {
                                  "evaluated locally, no server");
   set->excludes(limits);
   limits->excludes(set);
-  cmd->add_option("--in", e->in, "Poses CSV: frame,joint,x,y,z,w ('-': stdin)")
-      ->required();
+  auto* in = cmd->add_option("--in", e->in,
+                             "Poses CSV: frame,joint,x,y,z,w ('-': stdin)");
+  auto* bvh = cmd->add_option(
+      "--bvh", e->bvh,
+      "A BVH clip instead of --in: its local rotations, with a per-joint "
+      "summary (frames outside, largest excess, first frame outside)");
+  in->excludes(bvh);
+  bvh->excludes(in);
   cmd->add_option("--out", e->out,
                   "Result CSV: frame,joint,x,y,z,w,status,swing_excess_deg,"
-                  "twist_excess_deg ('-': stdout)")
-      ->required();
+                  "twist_excess_deg ('-': stdout); required with --in");
   if (clamp) {
     cmd->add_option("--projection", e->projection,
                     "How an outside rotation is pulled back")
@@ -475,6 +515,9 @@ int Main(int argc, char** argv) {
   health->add_option("--service", service,
                      "Service name ('' = the whole server)");
 
+  ImportCommand import_command(&app);
+  FitCommand fit_command(&app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -489,6 +532,8 @@ int Main(int argc, char** argv) {
   if (*check) return RunEvaluate(g, check_flags, false);
   if (*clamp) return RunEvaluate(g, clamp_flags, true);
   if (*health) return RunHealth(g, service);
+  if (import_command.chosen()) return import_command.Run();
+  if (fit_command.chosen()) return fit_command.Run();
   return Fail({kExitUsage, "no command given (see --help)"});
 }
 

@@ -6,11 +6,12 @@ add_executable(jointlimits_client_test
   client_test.cc
   stream_test.cc
   cli_test.cc
+  cli_motion_test.cc
   pose_csv_test.cc
   vectors_test.cc)
 target_link_libraries(jointlimits_client_test PRIVATE
   jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
-  nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main absl::strings)
+  jointlimits_motion nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main absl::strings)
 target_compile_definitions(jointlimits_client_test PRIVATE
   JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   JOINTLIMITS_TEST_SERVER_BIN="$<TARGET_FILE:jointlimits-server>"
@@ -25,6 +26,7 @@ set(_jl_client_suites
   "api|ClientTest.*:ClientConnectTest.*:ClientSeedTest.*"
   "stream|StreamTest.*:StreamShutdownTest.*"
   "cli|CliTest.*"
+  "motion|CliMotionTest.*"
   "csv|PoseCsvTest.*"
   "vectors|Vectors/VectorsTest.*:VectorFilesTest.*")
 foreach(entry ${_jl_client_suites})
