@@ -21,7 +21,10 @@ RUN scripts/install-deps.sh && apt-get clean && rm -rf /var/lib/apt/lists/*
 
 COPY CMakeLists.txt CMakePresets.json ./
 COPY core core
+COPY motion motion
+COPY fit fit
 COPY proto proto
+COPY wire wire
 COPY server server
 COPY client client
 
