@@ -15,3 +15,5 @@ target_compile_definitions(jointlimits_fit_tests
   PRIVATE JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(jointlimits_fit_tests DISCOVERY_MODE PRE_TEST
                      PROPERTIES LABELS "fit" TIMEOUT 600)
+# Joint definitions leave their End Sites out when there are none.
+target_compile_options(jointlimits_fit_tests PRIVATE -Wno-missing-field-initializers)

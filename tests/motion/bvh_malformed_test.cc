@@ -270,7 +270,7 @@ TEST(BvhMalformedTest, EveryTruncationAndRandomEditIsHandled) {
           text.insert(at, 1, alphabet[rng() % alphabet.size()]);
           break;
       }
-      if (text.empty()) text = "x";
+      if (text.empty()) text.push_back('x');
     }
     check(text);
   }
