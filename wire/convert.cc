@@ -85,6 +85,7 @@ v1::LimitSet FromLimitSetSpec(const LimitSetSpec& spec) {
       out->mutable_twist()->set_min_deg(in.twist->min_deg);
       out->mutable_twist()->set_max_deg(in.twist->max_deg);
     }
+    out->set_max_speed_deg_s(in.max_speed_deg_s);
   }
   return set;
 }

@@ -118,6 +118,7 @@ TEST(ConvertTest, FromSpecRoundTrips) {
   polygon.child_frame = {0.0f, 0.0f, 0.0f, 1.0f};
   polygon.swing = SwingPolygon{{{10.5, -170.0}, {20.0, -50.25}, {30.0, 60.0}}};
   polygon.twist = TwistRange{-12.5, 12.5};
+  polygon.max_speed_deg_s = 720.0;
   JointLimitSpec ellipse;
   ellipse.joint = "neck";
   ellipse.swing = SwingEllipse{30.0, 45.0};
@@ -138,6 +139,8 @@ TEST(ConvertTest, FromSpecRoundTrips) {
   ASSERT_EQ(v.size(), 3u);
   EXPECT_EQ(v[2].polar_deg, 30.0);
   EXPECT_EQ(back.joints[0].twist->min_deg, -12.5);
+  EXPECT_EQ(back.joints[0].max_speed_deg_s, 720.0);
+  EXPECT_EQ(back.joints[1].max_speed_deg_s, 0.0);
   EXPECT_EQ(std::get<SwingEllipse>(back.joints[1].swing).half_angle_y_deg,
             45.0);
   EXPECT_TRUE(std::holds_alternative<SwingNone>(back.joints[2].swing));
