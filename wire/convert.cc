@@ -6,6 +6,14 @@
 
 namespace jointlimits::wire {
 
+// The server sends the core's status bytes as they are: the core's bits are
+// the wire's StatusBit values.
+static_assert(kStatusSwingOutside == v1::STATUS_BIT_SWING_OUTSIDE);
+static_assert(kStatusTwistOutside == v1::STATUS_BIT_TWIST_OUTSIDE);
+static_assert(kStatusRenormalized == v1::STATUS_BIT_RENORMALIZED);
+static_assert(kStatusInvalidInput == v1::STATUS_BIT_INVALID_INPUT);
+static_assert(kStatusTooFast == v1::STATUS_BIT_TOO_FAST);
+
 WireQuat ToWireQuat(const v1::Quat& q) {
   return WireQuat{q.x(), q.y(), q.z(), q.w()};
 }

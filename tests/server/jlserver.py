@@ -74,11 +74,11 @@ from testing_protos import reflection_pb2_grpc  # noqa: E402
 SERVING = health_pb2.HealthCheckResponse.SERVING
 NOT_SERVING = health_pb2.HealthCheckResponse.NOT_SERVING
 
-# Status byte bits, as in core/include/jointlimits/core/evaluate.h.
-SWING_OUTSIDE = 1
-TWIST_OUTSIDE = 2
-RENORMALIZED = 4
-INVALID_INPUT = 8
+# Status byte bits: the wire contract's StatusBit.
+SWING_OUTSIDE = pb.STATUS_BIT_SWING_OUTSIDE
+TWIST_OUTSIDE = pb.STATUS_BIT_TWIST_OUTSIDE
+RENORMALIZED = pb.STATUS_BIT_RENORMALIZED
+INVALID_INPUT = pb.STATUS_BIT_INVALID_INPUT
 
 CHANNEL_OPTIONS = [
     ("grpc.max_receive_message_length", 256 << 20),

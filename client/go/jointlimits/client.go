@@ -28,13 +28,14 @@ import (
 	pb "github.com/jointlimits/jointlimits/client/go/jointlimitsv1"
 )
 
-// Status byte bits of a FrameResult, one byte per (frame, joint), as in core.
+// Status byte bits of a FrameResult, one byte per (frame, joint): the wire
+// contract's StatusBit values.
 const (
-	SwingOutside = 1 << 0 // psi > f(alpha)
-	TwistOutside = 1 << 1 // twist outside its range
-	Renormalized = 1 << 2 // |norm - 1| > 1e-3: the input was renormalized
-	InvalidInput = 1 << 3 // non-finite or (near-)zero: clamped to the rest pose
-	TooFast      = 1 << 4 // faster than max_speed_deg_s since the subject's previous frame
+	SwingOutside = byte(pb.StatusBit_STATUS_BIT_SWING_OUTSIDE) // psi > f(alpha)
+	TwistOutside = byte(pb.StatusBit_STATUS_BIT_TWIST_OUTSIDE) // twist outside its range
+	Renormalized = byte(pb.StatusBit_STATUS_BIT_RENORMALIZED)  // |norm - 1| > 1e-3: the input was renormalized
+	InvalidInput = byte(pb.StatusBit_STATUS_BIT_INVALID_INPUT) // non-finite or (near-)zero: clamped to the rest pose
+	TooFast      = byte(pb.StatusBit_STATUS_BIT_TOO_FAST)      // faster than max_speed_deg_s since the subject's previous frame
 )
 
 // DefaultMaxMessageBytes is the largest message the Client sends or receives

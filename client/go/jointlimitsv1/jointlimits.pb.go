@@ -42,7 +42,9 @@ type Projection int32
 const (
 	// The paper's step 4 (the default): keep the swing azimuth, move the swing
 	// to the boundary along its meridian; move the twist to the nearest end of
-	// its range around the circle.
+	// its range around the circle. (The default is a real projection, not
+	// _UNSPECIFIED, since v0.1.0.)
+	// buf:lint:ignore ENUM_ZERO_VALUE_SUFFIX
 	Projection_PROJECTION_RADIAL Projection = 0
 	// Move the swing direction to the geodesically closest allowed point, then
 	// clamp the twist as for PROJECTION_RADIAL.
@@ -86,6 +88,77 @@ func (x Projection) Number() protoreflect.EnumNumber {
 // Deprecated: Use Projection.Descriptor instead.
 func (Projection) EnumDescriptor() ([]byte, []int) {
 	return file_jointlimits_v1_jointlimits_proto_rawDescGZIP(), []int{0}
+}
+
+// The bits of a FrameResult's status byte, one byte per (frame, joint): a
+// byte is the OR of the bits that apply (the `status` field stays `bytes`;
+// this enum names its bits, in every language's generated code).
+type StatusBit int32
+
+const (
+	// No bit: the rotation is inside its limits and its input was fine. (Named
+	// for what it means rather than _UNSPECIFIED: this enum is never a field.)
+	// buf:lint:ignore ENUM_ZERO_VALUE_SUFFIX
+	StatusBit_STATUS_BIT_NONE StatusBit = 0
+	// The swing lies outside its boundary: psi > f(alpha).
+	StatusBit_STATUS_BIT_SWING_OUTSIDE StatusBit = 1
+	// The twist lies outside its range.
+	StatusBit_STATUS_BIT_TWIST_OUTSIDE StatusBit = 2
+	// The input's norm was off by more than 1e-3; it was renormalized.
+	StatusBit_STATUS_BIT_RENORMALIZED StatusBit = 4
+	// The input was non-finite or of (near-)zero norm: clamped to the rest
+	// pose, no excess reported.
+	StatusBit_STATUS_BIT_INVALID_INPUT StatusBit = 8
+	// The joint turned faster than its max_speed_deg_s since the subject's
+	// previous frame (see FrameBatch.frame_time_us).
+	StatusBit_STATUS_BIT_TOO_FAST StatusBit = 16
+)
+
+// Enum value maps for StatusBit.
+var (
+	StatusBit_name = map[int32]string{
+		0:  "STATUS_BIT_NONE",
+		1:  "STATUS_BIT_SWING_OUTSIDE",
+		2:  "STATUS_BIT_TWIST_OUTSIDE",
+		4:  "STATUS_BIT_RENORMALIZED",
+		8:  "STATUS_BIT_INVALID_INPUT",
+		16: "STATUS_BIT_TOO_FAST",
+	}
+	StatusBit_value = map[string]int32{
+		"STATUS_BIT_NONE":          0,
+		"STATUS_BIT_SWING_OUTSIDE": 1,
+		"STATUS_BIT_TWIST_OUTSIDE": 2,
+		"STATUS_BIT_RENORMALIZED":  4,
+		"STATUS_BIT_INVALID_INPUT": 8,
+		"STATUS_BIT_TOO_FAST":      16,
+	}
+)
+
+func (x StatusBit) Enum() *StatusBit {
+	p := new(StatusBit)
+	*p = x
+	return p
+}
+
+func (x StatusBit) String() string {
+	return protoimpl.X.EnumStringOf(x.Descriptor(), protoreflect.EnumNumber(x))
+}
+
+func (StatusBit) Descriptor() protoreflect.EnumDescriptor {
+	return file_jointlimits_v1_jointlimits_proto_enumTypes[1].Descriptor()
+}
+
+func (StatusBit) Type() protoreflect.EnumType {
+	return &file_jointlimits_v1_jointlimits_proto_enumTypes[1]
+}
+
+func (x StatusBit) Number() protoreflect.EnumNumber {
+	return protoreflect.EnumNumber(x)
+}
+
+// Deprecated: Use StatusBit.Descriptor instead.
+func (StatusBit) EnumDescriptor() ([]byte, []int) {
+	return file_jointlimits_v1_jointlimits_proto_rawDescGZIP(), []int{1}
 }
 
 // A unit quaternion, (x, y, z, w), scalar last.
@@ -1087,11 +1160,10 @@ type FrameResult struct {
 	Seq uint64 `protobuf:"varint,1,opt,name=seq,proto3" json:"seq,omitempty"`
 	// The version of the limit set the batch was evaluated against.
 	LimitSetVersion uint64 `protobuf:"varint,2,opt,name=limit_set_version,json=limitSetVersion,proto3" json:"limit_set_version,omitempty"`
-	// One status byte per (frame, joint), frame-major, as in core: bit 0 swing
-	// outside, bit 1 twist outside, bit 2 input renormalized, bit 3 input
-	// invalid (non-finite or near-zero norm), bit 4 (0x10) the joint turned
-	// faster than its max_speed_deg_s since the subject's previous frame (see
-	// FrameBatch.frame_time_us).
+	// One status byte per (frame, joint), frame-major, as in core: the OR of
+	// the StatusBit values that apply (1 swing outside, 2 twist outside, 4 input
+	// renormalized, 8 input invalid, 16 too fast since the subject's previous
+	// frame: see FrameBatch.frame_time_us).
 	Status []byte `protobuf:"bytes,3,opt,name=status,proto3" json:"status,omitempty"`
 	// Degrees the swing lies outside its boundary, per (frame, joint); only
 	// when report_excess.
@@ -1291,7 +1363,14 @@ const file_jointlimits_v1_jointlimits_proto_rawDesc = "" +
 	"\n" +
 	"Projection\x12\x15\n" +
 	"\x11PROJECTION_RADIAL\x10\x00\x12\x16\n" +
-	"\x12PROJECTION_NEAREST\x10\x012\xe4\x02\n" +
+	"\x12PROJECTION_NEAREST\x10\x01*\xb0\x01\n" +
+	"\tStatusBit\x12\x13\n" +
+	"\x0fSTATUS_BIT_NONE\x10\x00\x12\x1c\n" +
+	"\x18STATUS_BIT_SWING_OUTSIDE\x10\x01\x12\x1c\n" +
+	"\x18STATUS_BIT_TWIST_OUTSIDE\x10\x02\x12\x1b\n" +
+	"\x17STATUS_BIT_RENORMALIZED\x10\x04\x12\x1c\n" +
+	"\x18STATUS_BIT_INVALID_INPUT\x10\b\x12\x17\n" +
+	"\x13STATUS_BIT_TOO_FAST\x10\x102\xe4\x02\n" +
 	"\tLimitSets\x12K\n" +
 	"\vPutLimitSet\x12\".jointlimits.v1.PutLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12K\n" +
 	"\vGetLimitSet\x12\".jointlimits.v1.GetLimitSetRequest\x1a\x18.jointlimits.v1.LimitSet\x12\\\n" +
@@ -1313,51 +1392,52 @@ func file_jointlimits_v1_jointlimits_proto_rawDescGZIP() []byte {
 	return file_jointlimits_v1_jointlimits_proto_rawDescData
 }
 
-var file_jointlimits_v1_jointlimits_proto_enumTypes = make([]protoimpl.EnumInfo, 1)
+var file_jointlimits_v1_jointlimits_proto_enumTypes = make([]protoimpl.EnumInfo, 2)
 var file_jointlimits_v1_jointlimits_proto_msgTypes = make([]protoimpl.MessageInfo, 16)
 var file_jointlimits_v1_jointlimits_proto_goTypes = []any{
 	(Projection)(0),                // 0: jointlimits.v1.Projection
-	(*Quat)(nil),                   // 1: jointlimits.v1.Quat
-	(*KeyOrientation)(nil),         // 2: jointlimits.v1.KeyOrientation
-	(*SwingPolygon)(nil),           // 3: jointlimits.v1.SwingPolygon
-	(*SwingEllipse)(nil),           // 4: jointlimits.v1.SwingEllipse
-	(*TwistRange)(nil),             // 5: jointlimits.v1.TwistRange
-	(*JointLimit)(nil),             // 6: jointlimits.v1.JointLimit
-	(*LimitSet)(nil),               // 7: jointlimits.v1.LimitSet
-	(*PutLimitSetRequest)(nil),     // 8: jointlimits.v1.PutLimitSetRequest
-	(*GetLimitSetRequest)(nil),     // 9: jointlimits.v1.GetLimitSetRequest
-	(*ListLimitSetsRequest)(nil),   // 10: jointlimits.v1.ListLimitSetsRequest
-	(*ListLimitSetsResponse)(nil),  // 11: jointlimits.v1.ListLimitSetsResponse
-	(*DeleteLimitSetRequest)(nil),  // 12: jointlimits.v1.DeleteLimitSetRequest
-	(*DeleteLimitSetResponse)(nil), // 13: jointlimits.v1.DeleteLimitSetResponse
-	(*BatchError)(nil),             // 14: jointlimits.v1.BatchError
-	(*FrameBatch)(nil),             // 15: jointlimits.v1.FrameBatch
-	(*FrameResult)(nil),            // 16: jointlimits.v1.FrameResult
+	(StatusBit)(0),                 // 1: jointlimits.v1.StatusBit
+	(*Quat)(nil),                   // 2: jointlimits.v1.Quat
+	(*KeyOrientation)(nil),         // 3: jointlimits.v1.KeyOrientation
+	(*SwingPolygon)(nil),           // 4: jointlimits.v1.SwingPolygon
+	(*SwingEllipse)(nil),           // 5: jointlimits.v1.SwingEllipse
+	(*TwistRange)(nil),             // 6: jointlimits.v1.TwistRange
+	(*JointLimit)(nil),             // 7: jointlimits.v1.JointLimit
+	(*LimitSet)(nil),               // 8: jointlimits.v1.LimitSet
+	(*PutLimitSetRequest)(nil),     // 9: jointlimits.v1.PutLimitSetRequest
+	(*GetLimitSetRequest)(nil),     // 10: jointlimits.v1.GetLimitSetRequest
+	(*ListLimitSetsRequest)(nil),   // 11: jointlimits.v1.ListLimitSetsRequest
+	(*ListLimitSetsResponse)(nil),  // 12: jointlimits.v1.ListLimitSetsResponse
+	(*DeleteLimitSetRequest)(nil),  // 13: jointlimits.v1.DeleteLimitSetRequest
+	(*DeleteLimitSetResponse)(nil), // 14: jointlimits.v1.DeleteLimitSetResponse
+	(*BatchError)(nil),             // 15: jointlimits.v1.BatchError
+	(*FrameBatch)(nil),             // 16: jointlimits.v1.FrameBatch
+	(*FrameResult)(nil),            // 17: jointlimits.v1.FrameResult
 }
 var file_jointlimits_v1_jointlimits_proto_depIdxs = []int32{
-	2,  // 0: jointlimits.v1.SwingPolygon.vertices:type_name -> jointlimits.v1.KeyOrientation
-	1,  // 1: jointlimits.v1.JointLimit.parent_frame:type_name -> jointlimits.v1.Quat
-	1,  // 2: jointlimits.v1.JointLimit.child_frame:type_name -> jointlimits.v1.Quat
-	3,  // 3: jointlimits.v1.JointLimit.polygon:type_name -> jointlimits.v1.SwingPolygon
-	4,  // 4: jointlimits.v1.JointLimit.ellipse:type_name -> jointlimits.v1.SwingEllipse
-	5,  // 5: jointlimits.v1.JointLimit.twist:type_name -> jointlimits.v1.TwistRange
-	6,  // 6: jointlimits.v1.LimitSet.joints:type_name -> jointlimits.v1.JointLimit
-	7,  // 7: jointlimits.v1.PutLimitSetRequest.limit_set:type_name -> jointlimits.v1.LimitSet
-	7,  // 8: jointlimits.v1.ListLimitSetsResponse.limit_sets:type_name -> jointlimits.v1.LimitSet
+	3,  // 0: jointlimits.v1.SwingPolygon.vertices:type_name -> jointlimits.v1.KeyOrientation
+	2,  // 1: jointlimits.v1.JointLimit.parent_frame:type_name -> jointlimits.v1.Quat
+	2,  // 2: jointlimits.v1.JointLimit.child_frame:type_name -> jointlimits.v1.Quat
+	4,  // 3: jointlimits.v1.JointLimit.polygon:type_name -> jointlimits.v1.SwingPolygon
+	5,  // 4: jointlimits.v1.JointLimit.ellipse:type_name -> jointlimits.v1.SwingEllipse
+	6,  // 5: jointlimits.v1.JointLimit.twist:type_name -> jointlimits.v1.TwistRange
+	7,  // 6: jointlimits.v1.LimitSet.joints:type_name -> jointlimits.v1.JointLimit
+	8,  // 7: jointlimits.v1.PutLimitSetRequest.limit_set:type_name -> jointlimits.v1.LimitSet
+	8,  // 8: jointlimits.v1.ListLimitSetsResponse.limit_sets:type_name -> jointlimits.v1.LimitSet
 	0,  // 9: jointlimits.v1.FrameBatch.projection:type_name -> jointlimits.v1.Projection
-	14, // 10: jointlimits.v1.FrameResult.error:type_name -> jointlimits.v1.BatchError
-	8,  // 11: jointlimits.v1.LimitSets.PutLimitSet:input_type -> jointlimits.v1.PutLimitSetRequest
-	9,  // 12: jointlimits.v1.LimitSets.GetLimitSet:input_type -> jointlimits.v1.GetLimitSetRequest
-	10, // 13: jointlimits.v1.LimitSets.ListLimitSets:input_type -> jointlimits.v1.ListLimitSetsRequest
-	12, // 14: jointlimits.v1.LimitSets.DeleteLimitSet:input_type -> jointlimits.v1.DeleteLimitSetRequest
-	15, // 15: jointlimits.v1.Constraints.Evaluate:input_type -> jointlimits.v1.FrameBatch
-	15, // 16: jointlimits.v1.Constraints.Stream:input_type -> jointlimits.v1.FrameBatch
-	7,  // 17: jointlimits.v1.LimitSets.PutLimitSet:output_type -> jointlimits.v1.LimitSet
-	7,  // 18: jointlimits.v1.LimitSets.GetLimitSet:output_type -> jointlimits.v1.LimitSet
-	11, // 19: jointlimits.v1.LimitSets.ListLimitSets:output_type -> jointlimits.v1.ListLimitSetsResponse
-	13, // 20: jointlimits.v1.LimitSets.DeleteLimitSet:output_type -> jointlimits.v1.DeleteLimitSetResponse
-	16, // 21: jointlimits.v1.Constraints.Evaluate:output_type -> jointlimits.v1.FrameResult
-	16, // 22: jointlimits.v1.Constraints.Stream:output_type -> jointlimits.v1.FrameResult
+	15, // 10: jointlimits.v1.FrameResult.error:type_name -> jointlimits.v1.BatchError
+	9,  // 11: jointlimits.v1.LimitSets.PutLimitSet:input_type -> jointlimits.v1.PutLimitSetRequest
+	10, // 12: jointlimits.v1.LimitSets.GetLimitSet:input_type -> jointlimits.v1.GetLimitSetRequest
+	11, // 13: jointlimits.v1.LimitSets.ListLimitSets:input_type -> jointlimits.v1.ListLimitSetsRequest
+	13, // 14: jointlimits.v1.LimitSets.DeleteLimitSet:input_type -> jointlimits.v1.DeleteLimitSetRequest
+	16, // 15: jointlimits.v1.Constraints.Evaluate:input_type -> jointlimits.v1.FrameBatch
+	16, // 16: jointlimits.v1.Constraints.Stream:input_type -> jointlimits.v1.FrameBatch
+	8,  // 17: jointlimits.v1.LimitSets.PutLimitSet:output_type -> jointlimits.v1.LimitSet
+	8,  // 18: jointlimits.v1.LimitSets.GetLimitSet:output_type -> jointlimits.v1.LimitSet
+	12, // 19: jointlimits.v1.LimitSets.ListLimitSets:output_type -> jointlimits.v1.ListLimitSetsResponse
+	14, // 20: jointlimits.v1.LimitSets.DeleteLimitSet:output_type -> jointlimits.v1.DeleteLimitSetResponse
+	17, // 21: jointlimits.v1.Constraints.Evaluate:output_type -> jointlimits.v1.FrameResult
+	17, // 22: jointlimits.v1.Constraints.Stream:output_type -> jointlimits.v1.FrameResult
 	17, // [17:23] is the sub-list for method output_type
 	11, // [11:17] is the sub-list for method input_type
 	11, // [11:11] is the sub-list for extension type_name
@@ -1379,7 +1459,7 @@ func file_jointlimits_v1_jointlimits_proto_init() {
 		File: protoimpl.DescBuilder{
 			GoPackagePath: reflect.TypeOf(x{}).PkgPath(),
 			RawDescriptor: unsafe.Slice(unsafe.StringData(file_jointlimits_v1_jointlimits_proto_rawDesc), len(file_jointlimits_v1_jointlimits_proto_rawDesc)),
-			NumEnums:      1,
+			NumEnums:      2,
 			NumMessages:   16,
 			NumExtensions: 0,
 			NumServices:   2,

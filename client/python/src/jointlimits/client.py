@@ -32,12 +32,17 @@ __all__ = [
     "STATUS_TOO_FAST",
 ]
 
-# Bits of the per-(frame, joint) status byte.
-STATUS_SWING_OUTSIDE = 1  #: the swing lies outside its boundary
-STATUS_TWIST_OUTSIDE = 2  #: the twist lies outside its range
-STATUS_RENORMALIZED = 4   #: the input was not unit length and was renormalized
-STATUS_INVALID_INPUT = 8  #: non-finite or near-zero input (rest pose returned)
-STATUS_TOO_FAST = 16      #: faster than max_speed_deg_s since the subject's last frame
+# Bits of the per-(frame, joint) status byte: the wire contract's StatusBit.
+#: the swing lies outside its boundary
+STATUS_SWING_OUTSIDE = pb.STATUS_BIT_SWING_OUTSIDE
+#: the twist lies outside its range
+STATUS_TWIST_OUTSIDE = pb.STATUS_BIT_TWIST_OUTSIDE
+#: the input was not unit length and was renormalized
+STATUS_RENORMALIZED = pb.STATUS_BIT_RENORMALIZED
+#: non-finite or near-zero input (rest pose returned)
+STATUS_INVALID_INPUT = pb.STATUS_BIT_INVALID_INPUT
+#: faster than max_speed_deg_s since the subject's last frame
+STATUS_TOO_FAST = pb.STATUS_BIT_TOO_FAST
 
 # Batches and results can be large: allow 256 MiB messages (the server's own
 # limit is its --max-message-mb).

@@ -41,17 +41,17 @@ namespace jointlimits::client {
 
 namespace v1 = ::jointlimits::v1;
 
-/// The bits of a FrameResult's status byte, one byte per (frame, joint), as
-/// in core/ (jointlimits/core/evaluate.h).
-inline constexpr uint8_t kSwingOutside = 1u << 0;  ///< psi > f(alpha)
-inline constexpr uint8_t kTwistOutside = 1u << 1;  ///< t outside its range
+/// The bits of a FrameResult's status byte, one byte per (frame, joint): the
+/// wire contract's StatusBit values.
+inline constexpr uint8_t kSwingOutside = v1::STATUS_BIT_SWING_OUTSIDE;
+inline constexpr uint8_t kTwistOutside = v1::STATUS_BIT_TWIST_OUTSIDE;
 /// The input's norm was off by more than 1e-3; it was renormalized.
-inline constexpr uint8_t kRenormalized = 1u << 2;
+inline constexpr uint8_t kRenormalized = v1::STATUS_BIT_RENORMALIZED;
 /// Non-finite or (near-)zero input: clamped to the rest pose, no excess.
-inline constexpr uint8_t kInvalidInput = 1u << 3;
+inline constexpr uint8_t kInvalidInput = v1::STATUS_BIT_INVALID_INPUT;
 /// The joint turned faster than its max_speed_deg_s since the subject's
 /// previous frame (only with timestamps: EvaluateOptions::frame_time_us).
-inline constexpr uint8_t kTooFast = 1u << 4;
+inline constexpr uint8_t kTooFast = v1::STATUS_BIT_TOO_FAST;
 
 /// How a Client reaches the server.
 struct ClientOptions {

@@ -7,6 +7,12 @@ from typing import ClassVar as _ClassVar, Iterable as _Iterable, Mapping as _Map
 DESCRIPTOR: _descriptor.FileDescriptor
 PROJECTION_NEAREST: Projection
 PROJECTION_RADIAL: Projection
+STATUS_BIT_INVALID_INPUT: StatusBit
+STATUS_BIT_NONE: StatusBit
+STATUS_BIT_RENORMALIZED: StatusBit
+STATUS_BIT_SWING_OUTSIDE: StatusBit
+STATUS_BIT_TOO_FAST: StatusBit
+STATUS_BIT_TWIST_OUTSIDE: StatusBit
 
 class BatchError(_message.Message):
     __slots__ = ["code", "message"]
@@ -169,4 +175,7 @@ class TwistRange(_message.Message):
     def __init__(self, min_deg: _Optional[float] = ..., max_deg: _Optional[float] = ...) -> None: ...
 
 class Projection(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
+    __slots__ = []
+
+class StatusBit(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = []
