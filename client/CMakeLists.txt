@@ -18,9 +18,15 @@ if(JOINTLIMITS_BUILD_TESTS)
   add_test(NAME client.go
     COMMAND ${_jl_go_cmd}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/go)
+  # The vectors' checker (tests/reference/vector_check.py) runs on Debian's
+  # python3, which has numpy.
+  find_program(JOINTLIMITS_CONFORMANCE_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(NOT JOINTLIMITS_CONFORMANCE_PYTHON3)
+    find_program(JOINTLIMITS_CONFORMANCE_PYTHON3 NAMES python3 REQUIRED)
+  endif()
   set_tests_properties(client.go PROPERTIES
     LABELS "client;integration;go"
     TIMEOUT 900
     ENVIRONMENT
-      "JOINTLIMITS_METRICS_LISTEN=off;JOINTLIMITS_SERVER=$<TARGET_FILE:jointlimits-server>;JOINTLIMITS_SOURCE_DIR=${PROJECT_SOURCE_DIR};GOTOOLCHAIN=local;GOFLAGS=-mod=readonly -buildvcs=false")
+      "JOINTLIMITS_METRICS_LISTEN=off;JOINTLIMITS_SERVER=$<TARGET_FILE:jointlimits-server>;JOINTLIMITS_SOURCE_DIR=${PROJECT_SOURCE_DIR};JOINTLIMITS_PYTHON3=${JOINTLIMITS_CONFORMANCE_PYTHON3};GOTOOLCHAIN=local;GOFLAGS=-mod=readonly -buildvcs=false")
 endif()

@@ -1,5 +1,8 @@
 #include "vector_file.h"
 
+#include <stdio.h>
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -7,7 +10,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "wire/convert.h"
+#include "absl/status/statusor.h"
 #include "wire/limit_set_file.h"
 
 namespace jointlimits::conformance {
@@ -15,19 +18,31 @@ namespace {
 
 using nlohmann::json;
 
-std::vector<bool> Flags(const json& v, size_t n, const char* what) {
-  std::vector<bool> out;
-  for (const json& f : v) out.push_back(f.get<int>() != 0);
-  if (out.size() != n)
-    throw std::runtime_error(std::string(what) + ": wrong length");
+/// A float for a results file: non-finite values as the protobuf JSON
+/// mapping's strings (JSON has no NaN).
+json Num(float f) {
+  if (std::isnan(f)) return "NaN";
+  if (std::isinf(f)) return f > 0 ? "Infinity" : "-Infinity";
+  return static_cast<double>(f);
+}
+
+json Nums(const std::vector<float>& values) {
+  json out = json::array();
+  for (float f : values) out.push_back(Num(f));
   return out;
 }
 
-std::vector<double> Numbers(const json& v) {
-  std::vector<double> out;
-  out.reserve(v.size());
-  for (const json& x : v) out.push_back(JsonNumber(x));
-  return out;
+/// `s` quoted for the shell.
+std::string Quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
 }
 
 }  // namespace
@@ -47,73 +62,38 @@ double JsonNumber(const json& v) {
   throw std::runtime_error("expected a number, got " + v.dump());
 }
 
-LimitSetSpec LimitSetFromJson(const json& j) {
-  absl::StatusOr<v1::LimitSet> set = wire::ParseLimitSetJson(j.dump());
-  if (!set.ok()) throw std::runtime_error(std::string(set.status().message()));
-  return wire::ToLimitSetSpec(*set);
-}
-
-double Vector::ToleranceDeg(size_t i) const {
-  auto it = loose_tol_deg.find(i);
-  return it == loose_tol_deg.end() ? angle_tol_deg
-                                   : std::max(angle_tol_deg, it->second);
-}
-
-Vector LoadVector(const std::string& path) {
+VectorCase LoadVectorCase(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path);
   const json doc = json::parse(in);
   if (doc.at("format") != "jointlimits-vectors/1") {
     throw std::runtime_error(path + ": unknown format");
   }
-  Vector v;
-  v.name = doc.at("name").get<std::string>();
-  v.spec = LimitSetFromJson(doc.at("limit_set"));
+  VectorCase v;
+  v.name = std::filesystem::path(path).stem().string();
+  absl::StatusOr<v1::LimitSet> set =
+      wire::ParseLimitSetJson(doc.at("limit_set").dump());
+  if (!set.ok()) {
+    throw std::runtime_error(path + ": " + std::string(set.status().message()));
+  }
+  v.limit_set = *std::move(set);
   v.frame_count = doc.at("frame_count").get<size_t>();
   v.joint_count = doc.at("joint_count").get<size_t>();
-  const size_t n = v.frame_count * v.joint_count;
+  if (v.joint_count != static_cast<size_t>(v.limit_set.joints_size())) {
+    throw std::runtime_error(path + ": joint_count does not match the set");
+  }
   for (const json& x : doc.at("rotations")) {
     v.rotations.push_back(static_cast<float>(JsonNumber(x)));
   }
-  if (v.rotations.size() != 4 * n)
+  if (v.rotations.size() != 4 * v.frame_count * v.joint_count) {
     throw std::runtime_error(path + ": rotations length");
-
+  }
   const json& opt = doc.at("options");
   v.clamp = opt.at("clamp").get<bool>();
   v.report_excess = opt.at("report_excess").get<bool>();
-  const std::string proj = opt.at("projection").get<std::string>();
-  if (proj == "PROJECTION_RADIAL") {
-    v.projection = Projection::kRadial;
-  } else if (proj == "PROJECTION_NEAREST") {
-    v.projection = Projection::kNearest;
-  } else {
-    throw std::runtime_error(path + ": unknown projection " + proj);
-  }
-
-  const json& tol = doc.at("tolerances");
-  v.angle_tol_deg = tol.at("angle_tol_deg").get<double>();
-  v.norm_tol = tol.at("norm_tol").get<double>();
-
-  const json& exp = doc.at("expected");
-  for (const json& s : exp.at("status")) v.status.push_back(s.get<uint8_t>());
-  if (v.status.size() != n) throw std::runtime_error(path + ": status length");
-  if (v.report_excess) {
-    v.swing_excess_deg = Numbers(exp.at("swing_excess_deg"));
-    v.twist_excess_deg = Numbers(exp.at("twist_excess_deg"));
-    if (v.swing_excess_deg.size() != n || v.twist_excess_deg.size() != n) {
-      throw std::runtime_error(path + ": excess length");
-    }
-  }
-  if (v.clamp) {
-    v.clamped = Numbers(exp.at("rotations"));
-    if (v.clamped.size() != 4 * n)
-      throw std::runtime_error(path + ": clamped length");
-  }
-  v.near_boundary = Flags(doc.at("near_boundary"), n, "near_boundary");
-  v.near_180 = Flags(doc.at("near_180"), n, "near_180");
-  v.near_tie = Flags(doc.at("near_tie"), n, "near_tie");
-  for (const auto& [key, value] : doc.at("loose_tol_deg").items()) {
-    v.loose_tol_deg[std::stoul(key)] = value.get<double>();
+  const std::string projection = opt.at("projection").get<std::string>();
+  if (!v1::Projection_Parse(projection, &v.projection)) {
+    throw std::runtime_error(path + ": unknown projection " + projection);
   }
   return v;
 }
@@ -125,6 +105,55 @@ std::vector<std::string> ListVectorFiles(const std::string& dir) {
   }
   std::sort(out.begin(), out.end());
   return out;
+}
+
+void ResultsFile::Add(const VectorCase& vector, const Got& got) {
+  json r = {{"vector", vector.name},
+            {"via", got.via},
+            {"status", got.status},
+            {"violating_frames", got.violating_frames}};
+  if (!got.swing_excess_deg.empty())
+    r["swing_excess_deg"] = Nums(got.swing_excess_deg);
+  if (!got.twist_excess_deg.empty())
+    r["twist_excess_deg"] = Nums(got.twist_excess_deg);
+  if (!got.rotations.empty()) r["rotations"] = Nums(got.rotations);
+  if (!got.again_swing_excess_deg.empty() ||
+      !got.again_twist_excess_deg.empty()) {
+    r["again"] = {{"swing_excess_deg", Nums(got.again_swing_excess_deg)},
+                  {"twist_excess_deg", Nums(got.again_twist_excess_deg)}};
+  }
+  results_.push_back(std::move(r));
+}
+
+void ResultsFile::Write(const std::string& path) const {
+  const json doc = {{"format", "jointlimits-results/1"},
+                    {"runner", runner_},
+                    {"results", results_}};
+  std::ofstream out(path);
+  out << doc.dump() << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+CheckOutcome RunChecker(const std::string& results_path,
+                        const std::string& vectors_dir) {
+  const std::string command = Quoted(JOINTLIMITS_PYTHON3) + " " +
+                              Quoted(JOINTLIMITS_VECTOR_CHECK) + " --vectors " +
+                              Quoted(vectors_dir) + " " + Quoted(results_path) +
+                              " 2>&1";
+  CheckOutcome outcome;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) {
+    outcome.output = "cannot run " + command;
+    return outcome;
+  }
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) {
+    outcome.output.append(buf, n);
+  }
+  const int status = ::pclose(pipe);
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return outcome;
 }
 
 }  // namespace jointlimits::conformance

@@ -1,59 +1,79 @@
-// Reading the conformance vectors (tests/vectors/*.json, format described in
-// tests/vectors/README.md).
+// What the C++ runners of the conformance vectors share (the core's,
+// tests/conformance/vector_test.cc, and the C++ client's): reading a vector's
+// input (tests/vectors/*.json, format in tests/vectors/README.md), writing
+// what a runner got into a results file, and asking the one checker
+// (tests/reference/vector_check.py) to judge it. The rules and tolerances are
+// the checker's alone.
 #ifndef JOINTLIMITS_TESTS_CONFORMANCE_VECTOR_FILE_H_
 #define JOINTLIMITS_TESTS_CONFORMANCE_VECTOR_FILE_H_
 
 #include <cstddef>
 #include <cstdint>
-#include <map>
 #include <string>
 #include <vector>
 
-#include "jointlimits/core/evaluate.h"
-#include "jointlimits/core/limit_spec.h"
+#include "jointlimits/v1/jointlimits.pb.h"
 #include "nlohmann/json.hpp"
 
 namespace jointlimits::conformance {
 
-/// One case: a limit set, a batch, and what the reference expects.
-struct Vector {
+/// A vector's input: its limit set and one batch with its options.
+struct VectorCase {
+  /// The vector file's stem, which names it in a results file.
   std::string name;
-  LimitSetSpec spec;
+  v1::LimitSet limit_set;
   size_t frame_count = 0;
   size_t joint_count = 0;
   std::vector<float> rotations;  // frame_count x joint_count x 4
   bool clamp = false;
   bool report_excess = false;
-  Projection projection = Projection::kRadial;
-
-  std::vector<uint8_t> status;
-  std::vector<double> swing_excess_deg;  // empty unless report_excess
-  std::vector<double> twist_excess_deg;  // empty unless report_excess
-  std::vector<double> clamped;           // empty unless clamp
-  std::vector<bool> near_boundary, near_180, near_tie;
-  std::map<size_t, double> loose_tol_deg;
-
-  double angle_tol_deg = 0.0;
-  double norm_tol = 0.0;
-
-  /// The tolerance for quaternion i's excess and clamped rotation.
-  double ToleranceDeg(size_t i) const;
+  v1::Projection projection = v1::PROJECTION_RADIAL;
 };
 
 /// A float or double field of the protobuf JSON mapping: a number, or a
 /// string holding a number, "NaN", "Infinity" or "-Infinity".
 double JsonNumber(const nlohmann::json& v);
 
-/// A vector's limit set (the limit-set file format) into a LimitSetSpec,
-/// through wire's one parser and converter. Throws std::runtime_error on a
-/// malformed document.
-LimitSetSpec LimitSetFromJson(const nlohmann::json& j);
-
-/// Parses one vector file; throws std::runtime_error when it is malformed.
-Vector LoadVector(const std::string& path);
+/// Parses one vector file's input (the limit set through wire's parser);
+/// throws std::runtime_error when it is malformed.
+VectorCase LoadVectorCase(const std::string& path);
 
 /// The *.json files of `dir`, sorted.
 std::vector<std::string> ListVectorFiles(const std::string& dir);
+
+/// What a runner got for one vector: the fields it got back (an empty vector
+/// is a field not returned) and its re-evaluation of the clamped rotations.
+struct Got {
+  std::string via;
+  std::vector<uint8_t> status;
+  uint32_t violating_frames = 0;
+  std::vector<float> swing_excess_deg, twist_excess_deg, rotations;
+  std::vector<float> again_swing_excess_deg, again_twist_excess_deg;
+};
+
+/// A results file (`jointlimits-results/1`, see vector_check.py).
+class ResultsFile {
+ public:
+  explicit ResultsFile(std::string runner) : runner_(std::move(runner)) {}
+  void Add(const VectorCase& vector, const Got& got);
+  size_t size() const { return results_.size(); }
+  /// Writes the file; throws std::runtime_error when it cannot.
+  void Write(const std::string& path) const;
+
+ private:
+  std::string runner_;
+  nlohmann::json results_ = nlohmann::json::array();
+};
+
+/// The checker's verdict on a results file.
+struct CheckOutcome {
+  /// 0: every result conforms; 1: some do not; else the checker failed.
+  int exit_code = -1;
+  /// What it printed: a line per result and the mismatches.
+  std::string output;
+};
+CheckOutcome RunChecker(const std::string& results_path,
+                        const std::string& vectors_dir);
 
 }  // namespace jointlimits::conformance
 

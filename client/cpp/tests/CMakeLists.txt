@@ -11,7 +11,8 @@ add_executable(jointlimits_client_test
   vectors_test.cc)
 target_link_libraries(jointlimits_client_test PRIVATE
   jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
-  jointlimits_motion nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main absl::strings)
+  jointlimits_motion jointlimits_vector_runner nlohmann_json::nlohmann_json
+  GTest::gtest GTest::gtest_main absl::strings)
 target_compile_definitions(jointlimits_client_test PRIVATE
   JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   JOINTLIMITS_TEST_SERVER_BIN="$<TARGET_FILE:jointlimits-server>"
@@ -28,7 +29,7 @@ set(_jl_client_suites
   "cli|CliTest.*"
   "motion|CliMotionTest.*"
   "csv|PoseCsvTest.*"
-  "vectors|Vectors/VectorsTest.*:VectorFilesTest.*")
+  "vectors|VectorsTest.*:VectorFilesTest.*")
 foreach(entry ${_jl_client_suites})
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)

@@ -1,17 +1,21 @@
 package jointlimits_test
 
 // The conformance vectors (tests/vectors/*.json, format
-// `jointlimits-vectors/1`) through the Go client against a real server:
-// each vector's limit set is Put, its rotations evaluated with Evaluate and
-// again through a Stream (batches of up to 7 frames, a window of 3), and
-// every output held to the rules of the core's runner
-// (tests/conformance/vector_test.cc) with the vector's tolerances.
+// `jointlimits-vectors/1`) through the Go client against a real server: each
+// vector's limit set is Put, its rotations evaluated with Evaluate and again
+// through a Stream (batches of up to 7 frames, a window of 3), the clamped
+// outputs evaluated again, and everything the client got written into one
+// results file that the one checker (tests/reference/vector_check.py) judges
+// by the rules and tolerances of the vector files. This runner holds no rule
+// and no tolerance.
 
 import (
+	"bytes"
 	"encoding/json"
 	"fmt"
 	"math"
 	"os"
+	"os/exec"
 	"path/filepath"
 	"sort"
 	"strconv"
@@ -20,12 +24,6 @@ import (
 
 	"github.com/jointlimits/jointlimits/client/go/jointlimits"
 	pb "github.com/jointlimits/jointlimits/client/go/jointlimitsv1"
-)
-
-const (
-	hemisphereSlack = 1e-6
-	nearBoundaryDeg = 1e-3
-	maxReported     = 12
 )
 
 // number is a float or double field of the protobuf JSON mapping: a JSON
@@ -59,62 +57,26 @@ func (n *number) UnmarshalJSON(b []byte) error {
 	return nil
 }
 
-// flag is a per-quaternion flag written as 0/1 or false/true.
-type flag bool
-
-func (f *flag) UnmarshalJSON(b []byte) error {
-	switch strings.TrimSpace(string(b)) {
-	case "1", "true":
-		*f = true
-	case "0", "false":
-		*f = false
-	default:
-		return fmt.Errorf("bad flag %s", b)
+func (n number) MarshalJSON() ([]byte, error) {
+	f := float64(n)
+	switch {
+	case math.IsNaN(f):
+		return []byte(`"NaN"`), nil
+	case math.IsInf(f, 1):
+		return []byte(`"Infinity"`), nil
+	case math.IsInf(f, -1):
+		return []byte(`"-Infinity"`), nil
 	}
-	return nil
+	return json.Marshal(f)
 }
 
-type vectorFile struct {
-	Format     string          `json:"format"`
-	Name       string          `json:"name"`
-	LimitSet   json.RawMessage `json:"limit_set"`
-	FrameCount int             `json:"frame_count"`
-	JointCount int             `json:"joint_count"`
-	Options    struct {
-		Clamp        bool   `json:"clamp"`
-		Projection   string `json:"projection"`
-		ReportExcess bool   `json:"report_excess"`
-	} `json:"options"`
-	Tolerances struct {
-		AngleTolDeg float64 `json:"angle_tol_deg"`
-		NormTol     float64 `json:"norm_tol"`
-	} `json:"tolerances"`
-	Rotations []number `json:"rotations"`
-	Expected  struct {
-		Status         []int    `json:"status"`
-		SwingExcessDeg []number `json:"swing_excess_deg"`
-		TwistExcessDeg []number `json:"twist_excess_deg"`
-		Rotations      []number `json:"rotations"`
-	} `json:"expected"`
-	LooseTolDeg  map[string]float64 `json:"loose_tol_deg"`
-	NearBoundary []flag             `json:"near_boundary"`
-	Near180      []flag             `json:"near_180"`
-	NearTie      []flag             `json:"near_tie"`
-}
-
+// vector is a vector file's input: its limit set and one batch.
 type vector struct {
-	vectorFile
+	name      string
 	set       *pb.LimitSet
+	frames    int
 	rotations []float32
 	opts      jointlimits.EvaluateOptions
-	loose     map[int]float64
-}
-
-func (v *vector) tol(i int) float64 {
-	if l, ok := v.loose[i]; ok && l > v.Tolerances.AngleTolDeg {
-		return l
-	}
-	return v.Tolerances.AngleTolDeg
 }
 
 func loadVector(path string) (*vector, error) {
@@ -122,49 +84,48 @@ func loadVector(path string) (*vector, error) {
 	if err != nil {
 		return nil, err
 	}
-	v := &vector{loose: map[int]float64{}}
-	if err := json.Unmarshal(data, &v.vectorFile); err != nil {
+	var f struct {
+		Format     string          `json:"format"`
+		LimitSet   json.RawMessage `json:"limit_set"`
+		FrameCount int             `json:"frame_count"`
+		JointCount int             `json:"joint_count"`
+		Options    struct {
+			Clamp        bool   `json:"clamp"`
+			Projection   string `json:"projection"`
+			ReportExcess bool   `json:"report_excess"`
+		} `json:"options"`
+		Rotations []number `json:"rotations"`
+	}
+	if err := json.Unmarshal(data, &f); err != nil {
 		return nil, fmt.Errorf("%s: %w", path, err)
 	}
-	if v.Format != "jointlimits-vectors/1" {
-		return nil, fmt.Errorf("%s: unknown format %q", path, v.Format)
+	if f.Format != "jointlimits-vectors/1" {
+		return nil, fmt.Errorf("%s: unknown format %q", path, f.Format)
 	}
+	v := &vector{name: strings.TrimSuffix(filepath.Base(path), ".json"), frames: f.FrameCount}
 	// The limit set goes to the server as written: protobuf JSON.
-	if v.set, err = jointlimits.ParseLimitSetJSON(v.LimitSet); err != nil {
+	if v.set, err = jointlimits.ParseLimitSetJSON(f.LimitSet); err != nil {
 		return nil, fmt.Errorf("%s: %w", path, err)
 	}
-	n := v.FrameCount * v.JointCount
-	if len(v.set.GetJoints()) != v.JointCount || len(v.Rotations) != 4*n || len(v.Expected.Status) != n ||
-		len(v.NearBoundary) != n || len(v.Near180) != n || len(v.NearTie) != n {
-		return nil, fmt.Errorf("%s: array lengths do not match %d frames x %d joints", path, v.FrameCount, v.JointCount)
+	if len(v.set.GetJoints()) != f.JointCount || len(f.Rotations) != 4*f.FrameCount*f.JointCount {
+		return nil, fmt.Errorf("%s: lengths do not match %d frames x %d joints", path, f.FrameCount, f.JointCount)
 	}
-	for _, x := range v.Rotations {
+	for _, x := range f.Rotations {
 		v.rotations = append(v.rotations, float32(x))
 	}
-	proj, ok := pb.Projection_value[v.Options.Projection]
+	proj, ok := pb.Projection_value[f.Options.Projection]
 	if !ok {
-		return nil, fmt.Errorf("%s: unknown projection %q", path, v.Options.Projection)
+		return nil, fmt.Errorf("%s: unknown projection %q", path, f.Options.Projection)
 	}
-	v.opts = jointlimits.EvaluateOptions{Clamp: v.Options.Clamp, ReportExcess: v.Options.ReportExcess,
+	v.opts = jointlimits.EvaluateOptions{Clamp: f.Options.Clamp, ReportExcess: f.Options.ReportExcess,
 		Projection: pb.Projection(proj)}
-	if v.opts.ReportExcess && (len(v.Expected.SwingExcessDeg) != n || len(v.Expected.TwistExcessDeg) != n) {
-		return nil, fmt.Errorf("%s: excess lengths", path)
-	}
-	if v.opts.Clamp && len(v.Expected.Rotations) != 4*n {
-		return nil, fmt.Errorf("%s: clamped length", path)
-	}
-	for k, tol := range v.LooseTolDeg {
-		i, err := strconv.Atoi(k)
-		if err != nil {
-			return nil, fmt.Errorf("%s: loose_tol_deg key %q", path, k)
-		}
-		v.loose[i] = tol
-	}
 	return v, nil
 }
 
+func vectorDir() string { return filepath.Join(sourceDir(), "tests", "vectors") }
+
 func vectorFiles(t *testing.T) []string {
-	files, err := filepath.Glob(filepath.Join(sourceDir(), "tests", "vectors", "*.json"))
+	files, err := filepath.Glob(filepath.Join(vectorDir(), "*.json"))
 	if err != nil {
 		t.Fatal(err)
 	}
@@ -172,194 +133,89 @@ func vectorFiles(t *testing.T) []string {
 	return files
 }
 
-func norm4(q []float64) float64 { return math.Sqrt(q[0]*q[0] + q[1]*q[1] + q[2]*q[2] + q[3]*q[3]) }
-
-// rotationAngleDeg is the angle of the rotation between a and b (q ~ -q).
-func rotationAngleDeg(a, b []float64) float64 {
-	na, nb := norm4(a), norm4(b)
-	dot := 0.0
-	for k := 0; k < 4; k++ {
-		dot += a[k] / na * b[k] / nb
+func numbers(fs []float32) []number {
+	if len(fs) == 0 {
+		return nil
 	}
-	s := 1.0
-	if dot < 0 {
-		s = -1
+	out := make([]number, len(fs))
+	for i, f := range fs {
+		out[i] = number(f)
 	}
-	var d2, p2 float64
-	for k := 0; k < 4; k++ {
-		ua, ub := a[k]/na, s*b[k]/nb
-		d2 += (ua - ub) * (ua - ub)
-		p2 += (ua + ub) * (ua + ub)
-	}
-	return 4 * math.Atan2(math.Sqrt(d2), math.Sqrt(p2)) * 180 / math.Pi
+	return out
 }
 
-type failures struct {
-	t     *testing.T
-	where string
-	n     int
-	text  strings.Builder
+// result is one entry of a results file (`jointlimits-results/1`): what the
+// client got back, fields not returned left out.
+type result struct {
+	Vector          string   `json:"vector"`
+	Via             string   `json:"via"`
+	Status          []int    `json:"status"`
+	ViolatingFrames uint32   `json:"violating_frames"`
+	SwingExcessDeg  []number `json:"swing_excess_deg,omitempty"`
+	TwistExcessDeg  []number `json:"twist_excess_deg,omitempty"`
+	Rotations       []number `json:"rotations,omitempty"`
+	Again           *again   `json:"again,omitempty"`
 }
 
-func (f *failures) add(i int, format string, args ...any) {
-	f.n++
-	if f.n <= maxReported {
-		fmt.Fprintf(&f.text, "  [%d] %s\n", i, fmt.Sprintf(format, args...))
-	}
+type again struct {
+	SwingExcessDeg []number `json:"swing_excess_deg"`
+	TwistExcessDeg []number `json:"twist_excess_deg"`
 }
 
-func (f *failures) report() {
-	if f.n > 0 {
-		f.t.Errorf("%s: %d mismatches\n%s", f.where, f.n, f.text.String())
+// got is what the client got for v via `via`, with the clamped outputs
+// evaluated again.
+func got(t *testing.T, c *jointlimits.Client, v *vector, r *pb.FrameResult, via string) result {
+	if r.GetError() != nil {
+		t.Errorf("%s via %s: batch rejected: %v", v.name, via, r.GetError())
 	}
-}
-
-func checkResult(t *testing.T, c *jointlimits.Client, v *vector, r *pb.FrameResult, where string) {
-	t.Helper()
-	n := v.FrameCount * v.JointCount
-	if err := jointlimits.BatchError(r); err != nil {
-		t.Fatalf("%s: %v", where, err)
+	out := result{Vector: v.name, Via: via, ViolatingFrames: r.GetViolatingFrames(),
+		SwingExcessDeg: numbers(r.GetSwingExcessDeg()), TwistExcessDeg: numbers(r.GetTwistExcessDeg()),
+		Rotations: numbers(r.GetRotations())}
+	for _, s := range r.GetStatus() {
+		out.Status = append(out.Status, int(s))
 	}
-	if len(r.GetStatus()) != n {
-		t.Fatalf("%s: %d status bytes, want %d", where, len(r.GetStatus()), n)
-	}
-	if v.opts.ReportExcess && (len(r.GetSwingExcessDeg()) != n || len(r.GetTwistExcessDeg()) != n) {
-		t.Fatalf("%s: excess lengths %d, %d", where, len(r.GetSwingExcessDeg()), len(r.GetTwistExcessDeg()))
-	}
-	if !v.opts.ReportExcess && len(r.GetSwingExcessDeg()) != 0 {
-		t.Errorf("%s: excess reported without report_excess", where)
-	}
-	if v.opts.Clamp && len(r.GetRotations()) != 4*n {
-		t.Fatalf("%s: %d clamped floats, want %d", where, len(r.GetRotations()), 4*n)
-	}
-	if !v.opts.Clamp && len(r.GetRotations()) != 0 {
-		t.Errorf("%s: rotations returned without clamp", where)
-	}
-	var again *pb.FrameResult
-	if v.opts.Clamp {
-		var err error
-		again, err = c.EvaluateRotations(ctxT(t), v.set.GetName(), uint32(v.FrameCount), r.GetRotations(),
-			jointlimits.EvaluateOptions{ReportExcess: true})
+	if v.opts.Clamp && len(r.GetRotations()) > 0 {
+		a, err := c.EvaluateRotations(ctxT(t), v.set.GetName(), uint32(v.frames), r.GetRotations(),
+			jointlimits.EvaluateOptions{Projection: v.opts.Projection, ReportExcess: true})
 		if err != nil {
-			t.Fatalf("%s: re-evaluating the clamped outputs: %v", where, err)
+			t.Errorf("%s via %s: re-evaluating the clamped outputs: %v", v.name, via, err)
+		} else {
+			out.Again = &again{numbers(a.GetSwingExcessDeg()), numbers(a.GetTwistExcessDeg())}
 		}
 	}
+	return out
+}
 
-	f := &failures{t: t, where: where}
-	defer f.report()
-	anyNearBoundary := false
-	for i := 0; i < n; i++ {
-		joint := i % v.JointCount
-		want, have := byte(v.Expected.Status[i]), r.GetStatus()[i]
-		invalid := want&jointlimits.InvalidInput != 0
-		tol := v.tol(i)
-		anyNearBoundary = anyNearBoundary || bool(v.NearBoundary[i])
-		if have&^15 != 0 {
-			f.add(i, "status %d has unknown bits", have)
-		}
-		if have&12 != want&12 {
-			f.add(i, "hygiene bits: status %d, expected %d", have, want)
-		}
-		if !v.NearBoundary[i] && have&3 != want&3 {
-			f.add(i, "verdict: status %d, expected %d", have, want)
-		}
-		same := have == want
-
-		if v.opts.ReportExcess {
-			gs, gt := float64(r.GetSwingExcessDeg()[i]), float64(r.GetTwistExcessDeg()[i])
-			switch {
-			case math.IsNaN(gs) || math.IsInf(gs, 0) || math.IsNaN(gt) || math.IsInf(gt, 0) || gs < 0 || gt < 0:
-				f.add(i, "excess not finite and >= 0: %v, %v", gs, gt)
-			case invalid && (gs != 0 || gt != 0):
-				f.add(i, "invalid input reports excess %v, %v", gs, gt)
-			default:
-				if have&jointlimits.SwingOutside == 0 && gs != 0 {
-					f.add(i, "swing inside but excess %v", gs)
-				}
-				if have&jointlimits.TwistOutside == 0 && gt != 0 {
-					f.add(i, "twist inside but excess %v", gt)
-				}
-				if same && !bool(v.Near180[i]) {
-					if d := math.Abs(gs - float64(v.Expected.SwingExcessDeg[i])); d > tol {
-						f.add(i, "swing excess %v, expected %v (tol %v)", gs, v.Expected.SwingExcessDeg[i], tol)
-					}
-					if d := math.Abs(gt - float64(v.Expected.TwistExcessDeg[i])); d > tol {
-						f.add(i, "twist excess %v, expected %v (tol %v)", gt, v.Expected.TwistExcessDeg[i], tol)
-					}
-				}
-			}
-		}
-
-		if v.opts.Clamp {
-			q, e, in := make([]float64, 4), make([]float64, 4), make([]float64, 4)
-			finite := true
-			for k := 0; k < 4; k++ {
-				q[k] = float64(r.GetRotations()[4*i+k])
-				e[k] = float64(v.Expected.Rotations[4*i+k])
-				in[k] = float64(v.rotations[4*i+k])
-				finite = finite && !math.IsNaN(q[k]) && !math.IsInf(q[k], 0)
-			}
-			if !finite {
-				f.add(i, "clamped rotation not finite")
-				continue
-			}
-			if math.Abs(norm4(q)-1) > v.Tolerances.NormTol {
-				f.add(i, "clamped rotation has norm %v", norm4(q))
-			}
-			if invalid {
-				if a := rotationAngleDeg(q, e); a > tol {
-					f.add(i, "invalid input: output is %v deg from the rest pose", a)
-				}
-				continue
-			}
-			dot := (q[0]*in[0] + q[1]*in[1] + q[2]*in[2] + q[3]*in[3]) / (norm4(q) * norm4(in))
-			if dot < -hemisphereSlack {
-				f.add(i, "output not in the input's hemisphere")
-			}
-			if same && !bool(v.Near180[i]) && !bool(v.NearTie[i]) {
-				if a := rotationAngleDeg(q, e); a > tol {
-					f.add(i, "clamped rotation is %v deg from the expected (tol %v)", a, tol)
-				}
-			}
-			slack := tol + nearBoundaryDeg
-			freeSwing := v.set.GetJoints()[joint].GetSwing() == nil
-			if as := float64(again.GetSwingExcessDeg()[i]); as > slack {
-				f.add(i, "clamped output is still %v deg outside (swing)", as)
-			}
-			if at := float64(again.GetTwistExcessDeg()[i]); at > slack && !(bool(v.Near180[i]) && freeSwing) {
-				f.add(i, "clamped output is still %v deg outside (twist)", at)
-			}
-		}
+// check has the checker judge the results.
+func check(t *testing.T, results []result) {
+	path := filepath.Join(t.TempDir(), "results.json")
+	doc, err := json.Marshal(map[string]any{"format": "jointlimits-results/1", "runner": "Go client", "results": results})
+	if err != nil {
+		t.Fatal(err)
 	}
-
-	var fromStatus, expected uint32
-	for fr := 0; fr < v.FrameCount; fr++ {
-		g, e := false, false
-		for j := 0; j < v.JointCount; j++ {
-			g = g || r.GetStatus()[fr*v.JointCount+j]&(jointlimits.SwingOutside|jointlimits.TwistOutside) != 0
-			e = e || byte(v.Expected.Status[fr*v.JointCount+j])&(jointlimits.SwingOutside|jointlimits.TwistOutside) != 0
-		}
-		if g {
-			fromStatus++
-		}
-		if e {
-			expected++
-		}
+	if err := os.WriteFile(path, doc, 0o644); err != nil {
+		t.Fatal(err)
 	}
-	if r.GetViolatingFrames() != fromStatus {
-		t.Errorf("%s: violating frames %d, status bytes say %d", where, r.GetViolatingFrames(), fromStatus)
+	python := os.Getenv("JOINTLIMITS_PYTHON3")
+	if python == "" {
+		python = "python3"
 	}
-	if !anyNearBoundary && r.GetViolatingFrames() != expected {
-		t.Errorf("%s: violating frames %d, expected %d", where, r.GetViolatingFrames(), expected)
+	cmd := exec.Command(python, filepath.Join(sourceDir(), "tests", "reference", "vector_check.py"),
+		"--vectors", vectorDir(), path)
+	var out bytes.Buffer
+	cmd.Stdout, cmd.Stderr = &out, &out
+	if err := cmd.Run(); err != nil {
+		t.Errorf("the checker (%v) says:\n%s", err, out.String())
 	}
 }
 
 func TestVectors(t *testing.T) {
 	files := vectorFiles(t)
 	if len(files) < 20 {
-		t.Fatalf("only %d vector files in %s/tests/vectors: an empty or misplaced directory must not pass", len(files), sourceDir())
+		t.Fatalf("only %d vector files in %s: an empty or misplaced directory must not pass", len(files), vectorDir())
 	}
 	c := dial(t, sharedServer(t))
+	var results []result
 	for _, file := range files {
 		file := file
 		t.Run(strings.TrimSuffix(filepath.Base(file), ".json"), func(t *testing.T) {
@@ -373,20 +229,20 @@ func TestVectors(t *testing.T) {
 			}
 			defer c.Delete(ctxT(t), v.set.GetName(), 0)
 
-			r, err := c.EvaluateRotations(ctxT(t), v.set.GetName(), uint32(v.FrameCount), v.rotations, v.opts)
+			r, err := c.EvaluateRotations(ctxT(t), v.set.GetName(), uint32(v.frames), v.rotations, v.opts)
 			if err != nil {
 				t.Fatal(err)
 			}
 			if r.GetLimitSetVersion() != stored.GetVersion() {
 				t.Errorf("evaluated against version %d, stored %d", r.GetLimitSetVersion(), stored.GetVersion())
 			}
-			checkResult(t, c, v, r, v.Name+" via Evaluate")
+			results = append(results, got(t, c, v, r, "Evaluate"))
 
 			const perBatch = 7
 			var batches []*pb.FrameBatch
-			floats := 4 * v.JointCount
-			for first := 0; first < v.FrameCount; first += perBatch {
-				count := min(perBatch, v.FrameCount-first)
+			floats := 4 * len(v.set.GetJoints())
+			for first := 0; first < v.frames; first += perBatch {
+				count := min(perBatch, v.frames-first)
 				batches = append(batches, jointlimits.NewBatch(v.set.GetName(), uint32(count),
 					v.rotations[first*floats:(first+count)*floats], v.opts))
 			}
@@ -413,7 +269,8 @@ func TestVectors(t *testing.T) {
 			if err != nil {
 				t.Fatal(err)
 			}
-			checkResult(t, c, v, all, v.Name+" via Stream")
+			results = append(results, got(t, c, v, all, "Stream"))
 		})
 	}
+	check(t, results)
 }

@@ -1,16 +1,25 @@
-"""Every conformance vector through the Python client against a real server,
-with the tolerances of tests/vectors (rules in vector_rules.py)."""
+"""Every conformance vector through the Python client against a real server:
+what the client gets is held to the vector by the one checker
+(tests/reference/vector_check.py), with the tolerances of the vector files.
+This runner holds no rule and no tolerance."""
 
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
 import pytest
 
-import jointlimits
 from jointlimits import Batch, Projection
 
-import vector_rules
+REPO = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(REPO / "tests" / "reference"))
+import vector_check  # noqa: E402
 
-FILES = vector_rules.vector_files()
+VECTORS_DIR = Path(os.environ.get("JOINTLIMITS_VECTORS_DIR") or REPO / "tests" / "vectors")
+FILES = vector_check.vector_files(VECTORS_DIR)
 
 
 def _projection(name: str) -> Projection:
@@ -19,7 +28,7 @@ def _projection(name: str) -> Projection:
 
 
 def test_vectors_are_there():
-    assert len(FILES) >= 20, f"too few vectors in {vector_rules.VECTORS_DIR}"
+    assert len(FILES) >= 20, f"too few vectors in {VECTORS_DIR}"
 
 
 def _put(client, v):
@@ -29,17 +38,37 @@ def _put(client, v):
     return stored
 
 
-def _again(client, v, result):
-    """Re-evaluates the clamped rotations: each must be inside."""
-    if not v.clamp:
-        return None
-    return client.evaluate(v.limit_set["name"], result.rotations,
-                           projection=_projection(v.projection), report_excess=True)
+def _listed(a):
+    return None if a is None else np.asarray(a, float).reshape(-1).tolist()
+
+
+def _got(client, v, r, via):
+    """A results entry (vector_check's format) for what the client got; the
+    clamped rotations are evaluated again."""
+    got = {"vector": v.name, "via": via,
+           "status": np.asarray(r.status).reshape(-1).tolist(),
+           "violating_frames": r.violating_frames,
+           "swing_excess_deg": _listed(r.swing_excess_deg),
+           "twist_excess_deg": _listed(r.twist_excess_deg),
+           "rotations": _listed(r.rotations)}
+    if v.clamp and r.rotations is not None:
+        again = client.evaluate(v.limit_set["name"], r.rotations,
+                                projection=_projection(v.projection), report_excess=True)
+        got["again"] = {"swing_excess_deg": _listed(again.swing_excess_deg),
+                        "twist_excess_deg": _listed(again.twist_excess_deg)}
+    return {k: x for k, x in got.items() if x is not None}
+
+
+def _judge(v, got):
+    fails = vector_check.compare(v, got)
+    assert not fails, (f"{v.name} ({got['via']}): {len(fails)} mismatches\n"
+                       + "\n".join(fails[:vector_check.MAX_REPORTED]))
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_vector_evaluate(client, path):
-    v = vector_rules.load(path)
+    v = vector_check.load_vector(path)
+    v.name = path.stem
     stored = _put(client, v)
     r = client.evaluate(v.limit_set["name"], v.rotations, clamp=v.clamp,
                         projection=_projection(v.projection),
@@ -50,14 +79,17 @@ def test_vector_evaluate(client, path):
     if v.report_excess:
         assert r.swing_excess_deg.shape == (v.frames, v.joints)
     assert r.limit_set_version == stored.version
-    fails = vector_rules.compare(v, r, _again(client, v, r))
-    assert not fails, f"{v.name}: {len(fails)} mismatches\n" + "\n".join(fails[:15])
+    _judge(v, _got(client, v, r, "evaluate"))
 
 
 def test_every_vector_through_one_stream(client):
     """All vectors as the batches of one stream: results in order, each as
     good as through evaluate."""
-    vectors = [vector_rules.load(p) for p in FILES]
+    vectors = []
+    for p in FILES:
+        v = vector_check.load_vector(p)
+        v.name = p.stem
+        vectors.append(v)
     for v in vectors:
         _put(client, v)
     batches = (Batch(v.limit_set["name"], v.rotations, v.clamp,
@@ -65,5 +97,4 @@ def test_every_vector_through_one_stream(client):
     results = list(client.stream(batches))
     assert [r.seq for r in results] == list(range(1, len(vectors) + 1))
     for v, r in zip(vectors, results):
-        fails = vector_rules.compare(v, r, _again(client, v, r))
-        assert not fails, f"{v.name} (stream): {len(fails)} mismatches\n" + "\n".join(fails[:15])
+        _judge(v, _got(client, v, r, "stream"))
