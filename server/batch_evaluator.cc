@@ -70,7 +70,7 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
   // one batch (Evaluate). Checked before anything changes.
   SpeedInput speed;
   std::vector<float> local_rotations;
-  std::vector<uint8_t> local_invalid;
+  std::vector<uint8_t> local_status;
   SpeedHistory local;
   const bool timed = batch.frame_time_us_size() > 0;
   if (timed) {
@@ -90,9 +90,9 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
       speed.history = histories->Use(entry->name(), batch.subject(), joints);
     } else {
       local_rotations.resize(4 * joints);
-      local_invalid.resize(joints);
+      local_status.resize(joints);
       local.rotations = local_rotations.data();
-      local.invalid = local_invalid.data();
+      local.status = local_status.data();
       speed.history = &local;
     }
     speed.frame_time_us = batch.frame_time_us().data();

@@ -18,10 +18,10 @@ const SpeedHistory* SubjectHistories::Find(absl::string_view limit_set,
 void SubjectHistories::Reset(Entry* e, size_t joints) {
   e->joints = joints;
   e->rotations.assign(4 * joints, 0.0f);
-  e->invalid.assign(joints, 0);
+  e->status.assign(joints, 0);
   e->history = SpeedHistory{};
   e->history.rotations = e->rotations.data();
-  e->history.invalid = e->invalid.data();
+  e->history.status = e->status.data();
 }
 
 SpeedHistory* SubjectHistories::Use(absl::string_view limit_set,

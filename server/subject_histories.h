@@ -30,8 +30,8 @@ class SubjectHistories {
     std::string subject;
     size_t joints = 0;  ///< of the set the history was kept for
     std::vector<float> rotations;
-    std::vector<uint8_t> invalid;
-    /// Points into rotations and invalid.
+    std::vector<uint8_t> status;
+    /// Points into rotations and status.
     SpeedHistory history;
   };
 

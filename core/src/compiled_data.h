@@ -99,6 +99,9 @@ struct CompiledData {
   /// joint has one.
   std::vector<double> max_speed_deg_s;
   bool any_speed_limit = false;
+  /// Unique among the sets compiled by this process (the speed rule's
+  /// per-thread cache of thresholds is keyed by it).
+  uint64_t serial = 0;
 };
 
 }  // namespace jointlimits::internal

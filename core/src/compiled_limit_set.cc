@@ -1,5 +1,6 @@
 #include "jointlimits/core/compiled_limit_set.h"
 
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 
@@ -33,6 +34,8 @@ CompiledLimitSet::Compile(const LimitSetSpec& spec) {
     set->data_->max_speed_deg_s.push_back(j.max_speed_deg_s);
     if (j.max_speed_deg_s > 0.0) set->data_->any_speed_limit = true;
   }
+  static std::atomic<uint64_t> serials{0};
+  set->data_->serial = ++serials;
   return std::shared_ptr<const CompiledLimitSet>(std::move(set));
 }
 

@@ -1,14 +1,20 @@
 // The speed rule's float32 filter, compiled by Highway for every x86-64
 // target and dispatched at run time like the kernel.
 //
-/// One frame at a time: lanes hold joints, the quaternions deinterleaved
-/// from (x, y, z, w) order. Per lane, six 2 x 2 determinants
-/// p_i f_k - p_k f_i (a multiply and a fused multiply-subtract each), their
-/// squares summed into w, the two squared norms, and one comparison: about 30
-/// vector operations per Lanes joints, no division, no square root, no
-/// trigonometry. The determinants are where the precision is: for a small
-/// turn they are small and computed to a few ulps of |p| |f|, whereas
-/// 1 - <p, f>^2 would lose everything to cancellation.
+/// A frame's joints are taken N at a time (N = Lanes), their components
+/// split from (x, y, z, w) order by a 4 x 4 transpose inside each 128-bit
+/// block (eight shuffles per N quaternions, half of a full deinterleave on
+/// AVX-512; it permutes the quaternions among the lanes, and their
+/// thresholds are permuted alike), and each frame's transposed groups are
+/// kept for the next frame's test, so a batch is transposed once. Per lane:
+/// <p, f>, |p|^2, |f|^2 (twelve multiply-adds), and
+/// <p, f>^2 < c2 |p|^2 |f|^2 with c2 = cos^2(theta_max / 2) plus a margin
+/// over the float32 rounding of both sides (speed_rule.cc), so that no turn
+/// above theta_max is missed; the few that pass are decided in double
+/// precision. That float32 bound holds for norms near 1: a non-unit input
+/// (kStatusRenormalized) is the caller's to decide exactly, and a
+/// non-finite one (whose test is false) gets no verdict anyway. No
+/// division, square root or trigonometry.
 #include <cstring>
 
 #undef HWY_TARGET_INCLUDE
@@ -18,6 +24,7 @@
 #include "hwy/foreach_target.h"  // IWYU pragma: keep
 #include "hwy/highway.h"
 // clang-format on
+#include "jointlimits/core/limit_spec.h"
 #include "speed_filter.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -28,78 +35,179 @@ namespace hn = hwy::HWY_NAMESPACE;
 using D = hn::ScalableTag<float>;
 using V = hn::Vec<D>;
 
-/// The lowest and highest |p|^2 |f|^2 the float32 test is trusted with.
-constexpr float kMinProduct = 1e-20f;
-constexpr float kMaxProduct = 1e30f;
+#if HWY_TARGET == HWY_SCALAR
+constexpr bool kBlocks = false;  // one lane: no 128-bit block to transpose
+#else
+constexpr bool kBlocks = true;
+#endif
 
-/// Tests Lanes joints from j0; appends the first `valid` lanes that pass.
-HWY_INLINE size_t TestLanes(D d, const float* p, const float* f,
-                            const float* lo, size_t j0, size_t valid,
-                            uint16_t* out, size_t n) {
-  V px, py, pz, pw, fx, fy, fz, fw;
-  hn::LoadInterleaved4(d, p, px, py, pz, pw);
-  hn::LoadInterleaved4(d, f, fx, fy, fz, fw);
-  const V dxy = hn::MulSub(px, fy, hn::Mul(py, fx));
-  const V dxz = hn::MulSub(px, fz, hn::Mul(pz, fx));
-  const V dxw = hn::MulSub(px, fw, hn::Mul(pw, fx));
-  const V dyz = hn::MulSub(py, fz, hn::Mul(pz, fy));
-  const V dyw = hn::MulSub(py, fw, hn::Mul(pw, fy));
-  const V dzw = hn::MulSub(pz, fw, hn::Mul(pw, fz));
-  V w = hn::Mul(dxy, dxy);
-  w = hn::MulAdd(dxz, dxz, w);
-  w = hn::MulAdd(dxw, dxw, w);
-  w = hn::MulAdd(dyz, dyz, w);
-  w = hn::MulAdd(dyw, dyw, w);
-  w = hn::MulAdd(dzw, dzw, w);
-  V np = hn::Mul(px, px);
-  np = hn::MulAdd(py, py, np);
-  np = hn::MulAdd(pz, pz, np);
-  np = hn::MulAdd(pw, pw, np);
-  V nf = hn::Mul(fx, fx);
-  nf = hn::MulAdd(fy, fy, nf);
-  nf = hn::MulAdd(fz, fz, nf);
-  nf = hn::MulAdd(fw, fw, nf);
-  const V prod = hn::Mul(np, nf);
-  const auto fast = hn::Gt(w, hn::Mul(hn::LoadU(d, lo), prod));
-  // NaN fails both comparisons, so non-finite inputs land here too.
-  const auto trusted = hn::And(hn::Ge(prod, hn::Set(d, kMinProduct)),
-                               hn::Le(prod, hn::Set(d, kMaxProduct)));
-  const auto pass = hn::Or(fast, hn::Not(trusted));
-  if (HWY_LIKELY(hn::AllFalse(d, pass))) return n;
+/// The four components of the N quaternions at q (N = Lanes): with
+/// kBlocks, by a 4 x 4 transpose inside each 128-bit block (eight
+/// shuffles, where a full deinterleave takes sixteen on AVX-512), which
+/// leaves lane 4b + k holding quaternion k N/4 + b; else in order.
+HWY_INLINE void Load4(D d, const float* HWY_RESTRICT q, V& x, V& y, V& z,
+                      V& w) {
+#if HWY_TARGET != HWY_SCALAR
+  const size_t N = hn::Lanes(d);
+  const V v0 = hn::LoadU(d, q), v1 = hn::LoadU(d, q + N);
+  const V v2 = hn::LoadU(d, q + 2 * N), v3 = hn::LoadU(d, q + 3 * N);
+  const hn::Repartition<double, D> dd;
+  const auto t0 = hn::BitCast(dd, hn::InterleaveLower(d, v0, v1));
+  const auto t1 = hn::BitCast(dd, hn::InterleaveLower(d, v2, v3));
+  const auto t2 = hn::BitCast(dd, hn::InterleaveUpper(d, v0, v1));
+  const auto t3 = hn::BitCast(dd, hn::InterleaveUpper(d, v2, v3));
+  x = hn::BitCast(d, hn::InterleaveLower(dd, t0, t1));
+  y = hn::BitCast(d, hn::InterleaveUpper(dd, t0, t1));
+  z = hn::BitCast(d, hn::InterleaveLower(dd, t2, t3));
+  w = hn::BitCast(d, hn::InterleaveUpper(dd, t2, t3));
+#else
+  hn::LoadInterleaved4(d, q, x, y, z, w);
+#endif
+}
+
+/// The lane Load4 puts quaternion `i` (of N) in, and the quaternion in
+/// lane `l`.
+HWY_INLINE size_t LaneOf(size_t i, size_t N) {
+  if constexpr (kBlocks) {
+    const size_t blocks = N / 4;
+    return 4 * (i % blocks) + i / blocks;
+  } else {
+    return i;
+  }
+}
+HWY_INLINE size_t QuatOf(size_t l, size_t N) {
+  if constexpr (kBlocks) {
+    return (l % 4) * (N / 4) + l / 4;
+  } else {
+    return l;
+  }
+}
+
+using M = hn::Mask<D>;
+
+/// Load4 of the N quaternions at q, of which only `avail` may be read (the
+/// rest padded with identities).
+HWY_INLINE void LoadGroup(D d, const float* q, size_t avail, V& x, V& y, V& z,
+                          V& w) {
+  const size_t N = hn::Lanes(d);
+  if (HWY_LIKELY(avail >= N)) {
+    Load4(d, q, x, y, z, w);
+    return;
+  }
+  HWY_ALIGN float buf[4 * HWY_LANES(float)];
+  for (size_t l = 0; l < N; ++l) {
+    buf[4 * l] = buf[4 * l + 1] = buf[4 * l + 2] = 0.0f;
+    buf[4 * l + 3] = 1.0f;
+  }
+  std::memcpy(buf, q, avail * 4 * sizeof(float));
+  Load4(d, buf, x, y, z, w);
+}
+
+/// |q|^2 of the lanes.
+HWY_INLINE V Norm2(V x, V y, V z, V w) {
+  V n = hn::Mul(x, x);
+  n = hn::MulAdd(y, y, n);
+  n = hn::MulAdd(z, z, n);
+  return hn::MulAdd(w, w, n);
+}
+
+/// The lanes whose turn from p to f may exceed their threshold (c, in lane
+/// order), given |p|^2 |f|^2.
+HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V prod, V c) {
+  V dot = hn::Mul(px, fx);
+  dot = hn::MulAdd(py, fy, dot);
+  dot = hn::MulAdd(pz, fz, dot);
+  dot = hn::MulAdd(pw, fw, dot);
+  return hn::Lt(hn::Mul(dot, dot), hn::Mul(c, prod));
+}
+
+/// Appends base + i for the quaternions i of a group whose lanes are in
+/// `pass`, ascending.
+HWY_INLINE size_t Emit(D d, M pass, size_t base, uint32_t* out, size_t n) {
   uint8_t bits[HWY_MAX_BYTES / 8 + 8] = {};
   hn::StoreMaskBits(d, pass, bits);
-  for (size_t l = 0; l < valid; ++l) {
-    if ((bits[l >> 3] >> (l & 7)) & 1) out[n++] = static_cast<uint16_t>(j0 + l);
+  const size_t N = hn::Lanes(d);
+  for (size_t i = 0; i < N; ++i) {
+    const size_t l = LaneOf(i, N);
+    if ((bits[l >> 3] >> (l & 7)) & 1)
+      out[n++] = static_cast<uint32_t>(base + i);
   }
   return n;
 }
 
-size_t SpeedCandidatesKernel(const float* prev, const float* cur,
-                             const float* lo, size_t joint_count,
-                             uint16_t* out) {
+size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
+                             const float* frames, size_t frame_count,
+                             size_t joint_count, const float* c2,
+                             uint32_t* out) {
   const D d;
   const size_t N = hn::Lanes(d);
+  const size_t J = joint_count;
+  // A frame is G groups of N quaternions (the last one partial), each
+  // transposed on its own: a frame's groups and the previous frame's line
+  // up, and the previous frame's transposed groups are kept for the next.
+  const size_t G = (J + N - 1) / N;
+  constexpr size_t kSlots = kMaxJointsPerSet + HWY_LANES(float);
+  HWY_ALIGN float c2l[kSlots];  // thresholds in lane order, -1: padding
+  for (size_t g = 0; g < G; ++g) {
+    for (size_t l = 0; l < N; ++l) {
+      const size_t q = g * N + QuatOf(l, N);
+      c2l[g * N + l] = q < J ? c2[q] : -1.0f;
+    }
+  }
+  // Lanes of the last group that hold a joint.
+  HWY_ALIGN float lane_quat[HWY_LANES(float)];
+  for (size_t l = 0; l < N; ++l)
+    lane_quat[l] = static_cast<float>(QuatOf(l, N));
+  const M last_real = hn::Lt(hn::Load(d, lane_quat),
+                             hn::Set(d, static_cast<float>(J - (G - 1) * N)));
+  // The previous frame's groups, transposed, and their |q|^2.
+  HWY_ALIGN float prev_t[5 * kSlots];
+  V x, y, z, w;
+  if (prev_frames == nullptr) {
+    for (size_t g = 0; g < G; ++g) {
+      LoadGroup(d, first_prev + 4 * g * N, J - g * N, x, y, z, w);
+      float* t = prev_t + 5 * g * N;
+      hn::Store(x, d, t);
+      hn::Store(y, d, t + N);
+      hn::Store(z, d, t + 2 * N);
+      hn::Store(w, d, t + 3 * N);
+      hn::Store(Norm2(x, y, z, w), d, t + 4 * N);
+    }
+  }
   size_t n = 0;
-  size_t j = 0;
-  for (; j + N <= joint_count; j += N) {
-    n = TestLanes(d, prev + 4 * j, cur + 4 * j, lo + j, j, N, out, n);
+  for (size_t k = 0; k < frame_count; ++k) {
+    const float* fk = frames + 4 * J * k;
+    const size_t avail = (frame_count - k) * J;
+    for (size_t g = 0; g < G; ++g) {
+      V fx, fy, fz, fw, px, py, pz, pw, np;
+      LoadGroup(d, fk + 4 * g * N, avail - g * N, fx, fy, fz, fw);
+      const V nf = Norm2(fx, fy, fz, fw);
+      if (prev_frames != nullptr) {
+        LoadGroup(d, prev_frames + 4 * (J * k + g * N), avail - g * N, px, py,
+                  pz, pw);
+        np = Norm2(px, py, pz, pw);
+      } else {
+        float* t = prev_t + 5 * g * N;
+        px = hn::Load(d, t);
+        py = hn::Load(d, t + N);
+        pz = hn::Load(d, t + 2 * N);
+        pw = hn::Load(d, t + 3 * N);
+        np = hn::Load(d, t + 4 * N);
+        hn::Store(fx, d, t);
+        hn::Store(fy, d, t + N);
+        hn::Store(fz, d, t + 2 * N);
+        hn::Store(fw, d, t + 3 * N);
+        hn::Store(nf, d, t + 4 * N);
+      }
+      M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, hn::Mul(np, nf),
+                    hn::Load(d, c2l + g * N));
+      if (g + 1 == G) pass = hn::And(pass, last_real);
+      if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
+        n = Emit(d, pass, J * k + g * N, out, n);
+      }
+    }
   }
-  if (j == joint_count) return n;
-  // The tail through buffers padded with identities (w = 0: never passes).
-  HWY_ALIGN float pbuf[4 * HWY_LANES(float)];
-  HWY_ALIGN float fbuf[4 * HWY_LANES(float)];
-  HWY_ALIGN float lbuf[HWY_LANES(float)];
-  for (size_t l = 0; l < N; ++l) {
-    pbuf[4 * l] = pbuf[4 * l + 1] = pbuf[4 * l + 2] = 0.0f;
-    fbuf[4 * l] = fbuf[4 * l + 1] = fbuf[4 * l + 2] = 0.0f;
-    pbuf[4 * l + 3] = fbuf[4 * l + 3] = 1.0f;
-    lbuf[l] = 4.0f;
-  }
-  const size_t rem = joint_count - j;
-  std::memcpy(pbuf, prev + 4 * j, rem * 4 * sizeof(float));
-  std::memcpy(fbuf, cur + 4 * j, rem * 4 * sizeof(float));
-  std::memcpy(lbuf, lo + j, rem * sizeof(float));
-  return TestLanes(d, pbuf, fbuf, lbuf, j, rem, out, n);
+  return n;
 }
 
 }  // namespace HWY_NAMESPACE
@@ -111,10 +219,11 @@ namespace jointlimits::internal {
 
 HWY_EXPORT(SpeedCandidatesKernel);
 
-size_t SpeedCandidates(const float* prev, const float* cur, const float* lo,
-                       size_t joint_count, uint16_t* out) {
-  return HWY_DYNAMIC_DISPATCH(SpeedCandidatesKernel)(prev, cur, lo, joint_count,
-                                                     out);
+size_t SpeedCandidates(const float* first_prev, const float* prev_frames,
+                       const float* frames, size_t frame_count,
+                       size_t joint_count, const float* c2, uint32_t* out) {
+  return HWY_DYNAMIC_DISPATCH(SpeedCandidatesKernel)(
+      first_prev, prev_frames, frames, frame_count, joint_count, c2, out);
 }
 
 }  // namespace jointlimits::internal

@@ -1,5 +1,5 @@
-// The speed rule's SIMD filter (speed_filter.cc): which joints of one frame
-// may have turned too fast since the frame before.
+// The speed rule's SIMD filter (speed_filter.cc): which joints of a run of
+// frames may have turned too fast since the frames before them.
 #ifndef JOINTLIMITS_CORE_SRC_SPEED_FILTER_H_
 #define JOINTLIMITS_CORE_SRC_SPEED_FILTER_H_
 
@@ -8,15 +8,21 @@
 
 namespace jointlimits::internal {
 
-/// `prev` and `cur`: joint_count quaternions (x, y, z, w) each, of any norm;
-/// `lo`: joint_count thresholds. Writes to `out` the indices j, ascending,
-/// for which w_j > lo_j |p_j|^2 |f_j|^2 in float32, with
-/// w = sum_{i<k} (p_i f_k - p_k f_i)^2 = |p|^2 |f|^2 - <p, f>^2, or for which
-/// |p_j|^2 |f_j|^2 is not within [1e-20, 1e30] (non-finite, huge or tiny
-/// inputs, which only double precision can judge). Returns how many. Runs on
-/// the best enabled SIMD target (SetSimdMode / ForceSimdTarget choose).
-size_t SpeedCandidates(const float* prev, const float* cur, const float* lo,
-                       size_t joint_count, uint16_t* out);
+/// `frames`: frame_count frames of joint_count quaternions (x, y, z, w), of
+/// any norm. Frame k's previous rotations are `prev_frames` + 4 joint_count k
+/// when prev_frames is given (frame_count frames of them), else the frame
+/// before it in `frames`, and `first_prev` (joint_count quaternions) for
+/// frame 0. `c2`: joint_count thresholds.
+///
+/// Writes to `out` (room for frame_count x joint_count) the indices
+/// k joint_count + j, ascending, for which <p, f>^2 < c2_j |p|^2 |f|^2 in
+/// float32. Returns how many. Rounding is bounded for quaternions within
+/// 1e-3 of unit length: those farther (status bit kStatusRenormalized) the
+/// caller decides without the filter. Runs on the best enabled SIMD target
+/// (SetSimdMode / ForceSimdTarget).
+size_t SpeedCandidates(const float* first_prev, const float* prev_frames,
+                       const float* frames, size_t frame_count,
+                       size_t joint_count, const float* c2, uint32_t* out);
 
 }  // namespace jointlimits::internal
 

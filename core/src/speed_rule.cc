@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
@@ -45,14 +46,22 @@ constexpr double kDegToRad = kPi / 180.0;
 /// A threshold no turn reaches: sin^2 of a half angle is at most 1.
 constexpr double kNever = 4.0;
 
-/// Per joint, for one frame gap: the float32 filter's threshold `lo` (a
-/// little below s2, by more than the filter's rounding) and
-/// s2 = sin^2(theta_max / 2), theta_max = max_speed_deg_s x dt.
+/// Per joint, for one frame gap: s2 = sin^2(theta_max / 2), theta_max =
+/// max_speed_deg_s x dt (kNever: no limit, or a limit no turn reaches), and
+/// the float32 filter's threshold c2 = cos^2(theta_max / 2) + kFilterMargin
+/// (-1: never).
 struct Thresholds {
   uint64_t dt_us = 0;  ///< 0: not computed yet
-  float lo[kMaxJointsPerSet];
+  float c2[kMaxJointsPerSet];
   double s2[kMaxJointsPerSet];
 };
+
+/// Above the float32 rounding of the filter's test, relative to
+/// |p|^2 |f|^2: <p, f>^2 is off by at most ~5e-7 (a four-term dot product,
+/// squared), c2 |p|^2 |f|^2 by ~6e-7; so no turn above theta_max is missed.
+/// Thresholds below it (theta_max under ~0.2 deg) let every moving joint
+/// through to the exact test.
+constexpr double kFilterMargin = 4e-6;
 
 void ComputeThresholds(const CompiledData& cd, uint64_t dt_us, Thresholds* th) {
   th->dt_us = dt_us;
@@ -60,19 +69,51 @@ void ComputeThresholds(const CompiledData& cd, uint64_t dt_us, Thresholds* th) {
   for (size_t j = 0; j < cd.joint_count; ++j) {
     const double max_deg = cd.max_speed_deg_s[j] * seconds;
     if (!(max_deg > 0.0) || max_deg >= 180.0) {
-      th->lo[j] = static_cast<float>(kNever);
+      th->c2[j] = -1.0f;
       th->s2[j] = kNever;
       continue;
     }
     const double s = std::sin(0.5 * max_deg * kDegToRad);
-    const double s2 = s * s;
-    // The filter's w carries an absolute error of about 1.5e-7 sqrt(w) +
-    // 4e-7 w (relative to |p|^2 |f|^2), its threshold product 4e-7 s2:
-    // the margin is several times both, so no turn above theta_max is missed.
-    th->lo[j] =
-        static_cast<float>(std::max(0.0, s2 * (1.0 - 4e-6) - 1e-6 * s - 1e-13));
-    th->s2[j] = s2;
+    th->s2[j] = s * s;
+    th->c2[j] = static_cast<float>(1.0 - s * s + kFilterMargin);
   }
+}
+
+/// The thresholds of one limit set for one frame gap, remembered per thread
+/// across calls: computing them takes a sine per joint, which would cost
+/// more than the rule itself for the small batches of a stream; a stream at
+/// a fixed rate needs two gaps per set (timestamps rounded to microseconds
+/// alternate between them). Four sets or gaps at a time, the oldest
+/// replaced.
+class ThresholdCache {
+ public:
+  /// `keep`: thresholds still in use, not to be replaced.
+  const Thresholds& For(const CompiledData& cd, uint64_t dt_us,
+                        const Thresholds* keep = nullptr) {
+    for (Slot& s : slots_) {
+      if (s.serial == cd.serial && s.t.dt_us == dt_us) return s.t;
+    }
+    if (&slots_[next_].t == keep) next_ = (next_ + 1) % kSlots;
+    Slot& s = slots_[next_];
+    next_ = (next_ + 1) % kSlots;
+    s.serial = cd.serial;
+    ComputeThresholds(cd, dt_us, &s.t);
+    return s.t;
+  }
+
+ private:
+  static constexpr size_t kSlots = 4;
+  struct Slot {
+    uint64_t serial = 0;
+    Thresholds t;
+  };
+  Slot slots_[kSlots];
+  size_t next_ = 0;
+};
+
+ThresholdCache& ThreadThresholds() {
+  thread_local ThresholdCache cache;
+  return cache;
 }
 
 /// The turn from p to f in double precision (products of float32 values
@@ -129,120 +170,304 @@ void TurnToward(const float* p32, const float* f32, const Turn& t, double s2,
 
 }  // namespace
 
-void ApplySpeedRule(const CompiledData& cd, const EvalInput& in,
-                    const EvalOutput& out, bool clamp_each_frame) {
-  const SpeedInput& sp = *in.speed;
-  SpeedHistory& h = *sp.history;
-  const size_t J = cd.joint_count;
-  const size_t F = in.frame_count;
-  if (F == 0 || J == 0) return;
-  const bool clamp = out.clamped != nullptr;
-  const uint64_t max_gap =
-      sp.max_gap_us > 0 ? static_cast<uint64_t>(sp.max_gap_us) : 0;
-  const bool rule = cd.any_speed_limit;
+namespace {
 
-  // Two gaps' thresholds: frames of a stream at a fixed rate whose
-  // timestamps are rounded to microseconds alternate between two gaps.
-  Thresholds cache[2];
-  size_t next_slot = 0;
-  uint16_t cand[kMaxJointsPerSet];
-  float scratch_in[4 * kMaxJointsPerSet];
-  float scratch_out[4 * kMaxJointsPerSet];
-  float frame_copy[4 * kMaxJointsPerSet];
-  uint8_t scratch_status[kMaxJointsPerSet];
+/// The OR of n bytes, 8 at a time.
+uint8_t OrBytes(const uint8_t* p, size_t n) {
+  uint64_t any = 0, w;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::memcpy(&w, p + i, 8);
+    any |= w;
+  }
+  for (; i < n; ++i) any |= p[i];
+  any |= any >> 32;
+  any |= any >> 16;
+  any |= any >> 8;
+  return static_cast<uint8_t>(any);
+}
 
-  bool has_prev = h.has_frame;
-  int64_t prev_time = h.time_us;
-  for (size_t f = 0; f < F; ++f) {
-    const float* cur = in.rotations + 4 * J * f;
-    if (clamp_each_frame) {
-      // The output overwrites this frame's input: check a copy.
-      std::memcpy(frame_copy, cur, 4 * J * sizeof(float));
-      std::memcpy(scratch_in, cur, 4 * J * sizeof(float));
-      cur = frame_copy;
-    }
-    uint8_t* status = out.status + J * f;
-    float* excess =
-        out.speed_excess_deg_s ? out.speed_excess_deg_s + J * f : nullptr;
-    if (excess != nullptr) std::memset(excess, 0, J * sizeof(float));
-    const int64_t now = sp.frame_time_us[f];
+/// One batch of the rule (ApplySpeedRule's state).
+class SpeedPass {
+ public:
+  SpeedPass(const CompiledData& cd, const EvalInput& in, const EvalOutput& out)
+      : cd_(cd),
+        in_(in),
+        out_(out),
+        sp_(*in.speed),
+        h_(*in.speed->history),
+        J_(cd.joint_count),
+        clamp_(out.clamped != nullptr),
+        max_gap_(sp_.max_gap_us > 0 ? static_cast<uint64_t>(sp_.max_gap_us)
+                                    : 0),
+        cache_(ThreadThresholds()) {}
+
+  /// The gap before frame f when it gets a verdict; 0 when it does not.
+  uint64_t VerdictGap(size_t f) const {
+    const bool has_prev = f > 0 || h_.has_frame;
+    if (!has_prev) return 0;
+    const int64_t before = f > 0 ? sp_.frame_time_us[f - 1] : h_.time_us;
+    const int64_t now = sp_.frame_time_us[f];
+    if (now <= before) return 0;
     const uint64_t dt =
-        static_cast<uint64_t>(now) - static_cast<uint64_t>(prev_time);
-    const bool verdict = rule && has_prev && now > prev_time && dt <= max_gap;
-    size_t turned = 0;  // too-fast joints turned back, listed in cand
-    if (verdict) {
-      const float* prev =
-          f == 0 ? h.rotations
-                 : (clamp ? out.clamped : in.rotations) + 4 * J * (f - 1);
-      Thresholds* th = nullptr;
-      for (Thresholds& c : cache) {
-        if (c.dt_us == dt) th = &c;
-      }
-      if (th == nullptr) {
-        th = &cache[next_slot];
-        next_slot ^= 1;
-        ComputeThresholds(cd, dt, th);
-      }
-      const size_t n = SpeedCandidates(prev, cur, th->lo, J, cand);
-      for (size_t i = 0; i < n; ++i) {
-        const size_t j = cand[i];
-        const bool prev_invalid =
-            f == 0 ? h.invalid[j] != 0
-                   : (out.status[J * (f - 1) + j] & kStatusInvalidInput) != 0;
-        if (prev_invalid || (status[j] & kStatusInvalidInput) != 0) continue;
-        const Turn t = Measure(prev + 4 * j, cur + 4 * j);
-        if (!(t.w > th->s2[j] * t.np * t.nf)) continue;
-        status[j] |= kStatusTooFast;
-        if (excess != nullptr) {
-          const double theta_deg =
-              2.0 * std::atan2(std::sqrt(t.w), std::abs(t.dot)) / kDegToRad;
-          const double speed = theta_deg / (static_cast<double>(dt) * 1e-6);
-          excess[j] =
-              static_cast<float>(std::max(0.0, speed - cd.max_speed_deg_s[j]));
-        }
-        if (clamp) {
-          if (!clamp_each_frame && turned == 0) {
-            std::memcpy(scratch_in, cur, 4 * J * sizeof(float));
-          }
-          TurnToward(prev + 4 * j, cur + 4 * j, t, th->s2[j],
-                     scratch_in + 4 * j);
-          cand[turned++] = static_cast<uint16_t>(j);  // i >= turned: no clash
-        }
+        static_cast<uint64_t>(now) - static_cast<uint64_t>(before);
+    return dt <= max_gap_ ? dt : 0;
+  }
+
+  /// Frame f's previous result rotations and whether joint j's was invalid.
+  const float* Prev(size_t f) const {
+    return f == 0 ? h_.rotations
+                  : (clamp_ ? out_.clamped : in_.rotations) + 4 * J_ * (f - 1);
+  }
+  bool PrevInvalid(size_t f, size_t j) const {
+    return f == 0 ? (h_.status[j] & kStatusInvalidInput) != 0
+                  : (out_.status[J_ * (f - 1) + j] & kStatusInvalidInput) != 0;
+  }
+
+  /// The status bits of joint j's previous rotation at frame f that the
+  /// rule reads (a clamped rotation is unit and valid unless its input was
+  /// invalid: that bit is read from its own frame's status).
+  uint8_t PrevStatus(size_t f, size_t j) const {
+    if (f == 0) return h_.status[j];
+    const uint8_t s = out_.status[J_ * (f - 1) + j];
+    return clamp_ ? (s & kStatusInvalidInput) : s;
+  }
+  /// Whether frame f has a joint whose input or previous rotation is not
+  /// unit (kStatusRenormalized): the float32 filter's bound does not hold
+  /// for it.
+  bool HasNonUnit(size_t f) const {
+    uint8_t any = OrBytes(out_.status + J_ * f, J_);
+    if (f == 0) {
+      any |= OrBytes(h_.status, J_);
+    } else if (!clamp_) {
+      any |= OrBytes(out_.status + J_ * (f - 1), J_);
+    }
+    return (any & kStatusRenormalized) != 0;
+  }
+  /// Decides the joints of frame f whose input or previous rotation is not
+  /// unit.
+  void DecideNonUnit(size_t f, uint64_t dt, const Thresholds& th,
+                     const float* cur, float* turned_in) {
+    const uint8_t* st = out_.status + J_ * f;
+    for (size_t j = 0; j < J_; ++j) {
+      if ((st[j] | PrevStatus(f, j)) & kStatusRenormalized) {
+        Decide(f, j, dt, th, cur, turned_in);
       }
     }
-    if (clamp_each_frame) {
-      EvaluateDispatch(cd, scratch_in, J, in.projection, scratch_status,
-                       nullptr, nullptr, out.clamped + 4 * J * f);
-    } else if (turned > 0) {
-      // Clamp the frame again into the limits, keep the turned joints'.
-      EvaluateDispatch(cd, scratch_in, J, in.projection, scratch_status,
-                       nullptr, nullptr, scratch_out);
-      for (size_t i = 0; i < turned; ++i) {
-        const size_t j = cand[i];
-        std::memcpy(out.clamped + 4 * (J * f + j), scratch_out + 4 * j,
-                    4 * sizeof(float));
+  }
+
+  /// Decides joint j of frame f (a filter candidate, or turned back at the
+  /// frame before) exactly; when too fast, marks it and, with a clamp, puts
+  /// its turned rotation into `turned_in` (a copy of the frame's inputs made
+  /// on the first) and lists it in turned_. `cur` is the frame's inputs.
+  void Decide(size_t f, size_t j, uint64_t dt, const Thresholds& th,
+              const float* cur, float* turned_in) {
+    uint8_t* status = out_.status + J_ * f;
+    if (PrevInvalid(f, j) || (status[j] & kStatusInvalidInput) != 0) return;
+    if (status[j] & kStatusTooFast) return;  // listed twice
+    const float* prev = Prev(f);
+    const Turn t = Measure(prev + 4 * j, cur + 4 * j);
+    if (!(t.w > th.s2[j] * t.np * t.nf)) return;
+    status[j] |= kStatusTooFast;
+    if (out_.speed_excess_deg_s != nullptr) {
+      const double theta_deg =
+          2.0 * std::atan2(std::sqrt(t.w), std::abs(t.dot)) / kDegToRad;
+      const double speed = theta_deg / (static_cast<double>(dt) * 1e-6);
+      out_.speed_excess_deg_s[J_ * f + j] =
+          static_cast<float>(std::max(0.0, speed - cd_.max_speed_deg_s[j]));
+    }
+    if (clamp_) {
+      if (turned_count_ == 0) {
+        std::memcpy(turned_in, cur, 4 * J_ * sizeof(float));
+      }
+      TurnToward(prev + 4 * j, cur + 4 * j, t, th.s2[j], turned_in + 4 * j);
+      turned_[turned_count_++] = static_cast<uint16_t>(j);
+    }
+  }
+
+  /// With a clamp: clamps the frame's turned rotations into the limits and
+  /// puts them (in the input's hemisphere) where the kernel's clamp of the
+  /// input was, or, `each_frame`, writes the whole frame's clamp.
+  void ClampFrame(size_t f, const float* cur, const float* turned_in,
+                  bool each_frame) {
+    float* dst = out_.clamped + 4 * J_ * f;
+    if (each_frame) {
+      EvaluateDispatch(cd_, turned_count_ > 0 ? turned_in : cur, J_,
+                       in_.projection, scratch_status_, nullptr, nullptr, dst);
+    } else if (turned_count_ > 0) {
+      EvaluateDispatch(cd_, turned_in, J_, in_.projection, scratch_status_,
+                       nullptr, nullptr, scratch_out_);
+      for (size_t i = 0; i < turned_count_; ++i) {
+        const size_t j = turned_[i];
+        std::memcpy(dst + 4 * j, scratch_out_ + 4 * j, 4 * sizeof(float));
       }
     }
-    for (size_t i = 0; i < turned; ++i) {
-      // In the input's hemisphere, as every clamped rotation.
-      float* q = out.clamped + 4 * (J * f + cand[i]);
-      const float* c = cur + 4 * cand[i];
+    for (size_t i = 0; i < turned_count_; ++i) {
+      float* q = dst + 4 * turned_[i];
+      const float* c = cur + 4 * turned_[i];
       if (q[0] * c[0] + q[1] * c[1] + q[2] * c[2] + q[3] * c[3] < 0.0f) {
         for (int k = 0; k < 4; ++k) q[k] = -q[k];
       }
     }
-    has_prev = true;
-    prev_time = now;
   }
 
-  const size_t last = F - 1;
-  const float* src = (clamp ? out.clamped : in.rotations) + 4 * J * last;
-  std::memcpy(h.rotations, src, 4 * J * sizeof(float));
-  for (size_t j = 0; j < J; ++j) {
-    h.invalid[j] = (out.status[J * last + j] & kStatusInvalidInput) ? 1 : 0;
+  /// The general order: frame after frame, the filter over each frame
+  /// against the final result of the one before. For the in-place clamp,
+  /// whose output overwrites inputs still to be checked: each frame is copied
+  /// before its clamp is written.
+  void RunFrameByFrame(bool each_frame) {
+    for (size_t f = 0; f < in_.frame_count; ++f) {
+      const float* cur = in_.rotations + 4 * J_ * f;
+      if (each_frame) {
+        std::memcpy(frame_copy_, cur, 4 * J_ * sizeof(float));
+        cur = frame_copy_;
+      }
+      turned_count_ = 0;
+      const uint64_t dt = VerdictGap(f);
+      if (dt != 0) {
+        const Thresholds& th = cache_.For(cd_, dt);
+        const size_t n =
+            SpeedCandidates(Prev(f), nullptr, cur, 1, J_, th.c2, cand_);
+        for (size_t i = 0; i < n; ++i) {
+          Decide(f, cand_[i], dt, th, cur, turned_in_);
+        }
+        if (HasNonUnit(f)) DecideNonUnit(f, dt, th, cur, turned_in_);
+      }
+      if (clamp_) ClampFrame(f, cur, turned_in_, each_frame);
+    }
   }
-  h.time_us = sp.frame_time_us[last];
-  h.has_frame = true;
+
+  /// The fast order (the kernel has clamped every frame into out.clamped, or
+  /// there is no clamp): the filter over the whole batch in chunks of
+  /// frames, each frame against the history or the frame before (without a
+  /// clamp, the inputs; with one, the kernel's clamped rotations); only
+  /// frames with a candidate are visited, and a joint turned back at frame f
+  /// is decided again at frame f + 1, whose previous result it changed.
+  void RunBatch() {
+    const size_t F = in_.frame_count;
+    // The filter's thresholds for the shortest gap in the batch: a longer
+    // gap allows more, so nothing too fast is missed.
+    // (Timestamps increase; a gap that does not wraps around as unsigned
+    // and so exceeds max_gap_, like a gap that is too long.)
+    const int64_t* t = sp_.frame_time_us;
+    uint64_t shortest = VerdictGap(0);
+    if (shortest == 0) shortest = UINT64_MAX;
+    for (size_t f = 1; f < F; ++f) {
+      const uint64_t dt =
+          static_cast<uint64_t>(t[f]) - static_cast<uint64_t>(t[f - 1]);
+      if (dt - 1 < max_gap_) shortest = std::min(shortest, dt);
+    }
+    if (shortest == UINT64_MAX) return;  // no frame gets a verdict
+    const Thresholds& filter = cache_.For(cd_, shortest);
+    size_t carry_count = 0;  // joints turned at the frame before
+    auto visit = [&](size_t f, const uint32_t* cand, size_t n, size_t base) {
+      const uint64_t dt = VerdictGap(f);
+      const float* cur = in_.rotations + 4 * J_ * f;
+      turned_count_ = 0;
+      if (dt != 0) {
+        const Thresholds& th = cache_.For(cd_, dt, &filter);
+        for (size_t i = 0; i < carry_count; ++i) {
+          Decide(f, carry_[i], dt, th, cur, turned_in_);
+        }
+        for (size_t i = 0; i < n; ++i) {
+          Decide(f, cand[i] - base, dt, th, cur, turned_in_);
+        }
+        if (HasNonUnit(f)) DecideNonUnit(f, dt, th, cur, turned_in_);
+      }
+      if (clamp_) ClampFrame(f, cur, turned_in_, false);
+      carry_count = turned_count_;
+      std::memcpy(carry_, turned_, turned_count_ * sizeof(uint16_t));
+    };
+    // With a clamp, frame 0's previous rotations (the history) are not
+    // where the others' are (the clamped frames): on its own.
+    size_t f0 = 0;
+    if (clamp_) {
+      const size_t n = SpeedCandidates(h_.rotations, nullptr, in_.rotations, 1,
+                                       J_, filter.c2, cand_);
+      if (n > 0 || HasNonUnit(0)) visit(0, cand_, n, 0);
+      f0 = 1;
+    }
+    const size_t chunk = std::max<size_t>(1, kChunkQuats / J_);
+    for (; f0 < F; f0 += chunk) {
+      const size_t frames = std::min(chunk, F - f0);
+      const float* cur = in_.rotations + 4 * J_ * f0;
+      const size_t n =
+          clamp_ ? SpeedCandidates(nullptr, out_.clamped + 4 * J_ * (f0 - 1),
+                                   cur, frames, J_, filter.c2, cand_)
+                 : SpeedCandidates(Prev(f0), nullptr, cur, frames, J_,
+                                   filter.c2, cand_);
+      // Non-unit inputs (rare) make their frames visited.
+      uint8_t chunk_bits = OrBytes(out_.status + J_ * f0, frames * J_);
+      if (f0 == 0) {
+        chunk_bits |= OrBytes(h_.status, J_);
+      } else if (!clamp_) {
+        chunk_bits |= OrBytes(out_.status + J_ * (f0 - 1), J_);
+      }
+      const bool non_unit = (chunk_bits & kStatusRenormalized) != 0;
+      if (n == 0 && carry_count == 0 && !non_unit) continue;
+      size_t ci = 0;
+      for (size_t f = f0; f < f0 + frames; ++f) {
+        const size_t end_index = (f - f0 + 1) * J_;
+        size_t cj = ci;
+        while (cj < n && cand_[cj] < end_index) ++cj;
+        if (cj > ci || carry_count > 0 || (non_unit && HasNonUnit(f))) {
+          visit(f, cand_ + ci, cj - ci, (f - f0) * J_);
+        }
+        ci = cj;
+        if (ci == n && carry_count == 0 && !non_unit) break;
+      }
+    }
+  }
+
+  void UpdateHistory() {
+    const size_t last = in_.frame_count - 1;
+    const float* src = (clamp_ ? out_.clamped : in_.rotations) + 4 * J_ * last;
+    std::memcpy(h_.rotations, src, 4 * J_ * sizeof(float));
+    std::memcpy(h_.status, out_.status + J_ * last, J_);
+    h_.time_us = sp_.frame_time_us[last];
+    h_.has_frame = true;
+  }
+
+ private:
+  /// Quaternions per filter call in RunBatch (its candidate buffer's size).
+  static constexpr size_t kChunkQuats = 1024;
+
+  const CompiledData& cd_;
+  const EvalInput& in_;
+  const EvalOutput& out_;
+  const SpeedInput& sp_;
+  SpeedHistory& h_;
+  const size_t J_;
+  const bool clamp_;
+  const uint64_t max_gap_;
+  ThresholdCache& cache_;
+  uint32_t cand_[std::max(kChunkQuats, kMaxJointsPerSet)];
+  uint16_t turned_[kMaxJointsPerSet];
+  size_t turned_count_ = 0;
+  uint16_t carry_[kMaxJointsPerSet];
+  float turned_in_[4 * kMaxJointsPerSet];
+  float frame_copy_[4 * kMaxJointsPerSet];
+  float scratch_out_[4 * kMaxJointsPerSet];
+  uint8_t scratch_status_[kMaxJointsPerSet];
+};
+
+}  // namespace
+
+void ApplySpeedRule(const CompiledData& cd, const EvalInput& in,
+                    const EvalOutput& out, bool clamp_each_frame) {
+  const size_t J = cd.joint_count;
+  const size_t F = in.frame_count;
+  if (F == 0 || J == 0) return;
+  if (out.speed_excess_deg_s != nullptr) {
+    std::memset(out.speed_excess_deg_s, 0, F * J * sizeof(float));
+  }
+  SpeedPass pass(cd, in, out);
+  if (clamp_each_frame) {
+    pass.RunFrameByFrame(/*each_frame=*/true);
+  } else if (cd.any_speed_limit) {
+    pass.RunBatch();
+  }
+  pass.UpdateHistory();
 }
 
 }  // namespace internal

@@ -55,12 +55,12 @@ std::array<float, 4> Mul(const std::array<float, 4>& a,
 
 /// A subject's history with its own storage.
 struct History {
-  explicit History(size_t joints) : rotations(4 * joints), invalid(joints) {
+  explicit History(size_t joints) : rotations(4 * joints), status(joints) {
     view.rotations = rotations.data();
-    view.invalid = invalid.data();
+    view.status = status.data();
   }
   std::vector<float> rotations;
-  std::vector<uint8_t> invalid;
+  std::vector<uint8_t> status;
   SpeedHistory view;
 };
 
@@ -193,7 +193,7 @@ TEST_P(SpeedTest, NoVerdictForFirstFramesGapsAndInvalidInputs) {
         EXPECT_EQ(r.speed_excess[f], 0.0f);
       }
     }
-    EXPECT_EQ(h.view.invalid[0], 1);
+    EXPECT_EQ(h.view.status[0], kStatusInvalidInput);
   }
 }
 
@@ -406,6 +406,63 @@ TEST_P(SpeedTest, SplittingABatchKeepsTheAnswers) {
         EXPECT_NEAR(whole.rotations[k], split.rotations[k], 1e-6) << k;
       }
     }
+  }
+}
+
+TEST_P(SpeedTest, ALongBatchEqualsOneFrameAtATime) {
+  // 3 joints x 900 frames: the batch filter runs in several chunks; jumps
+  // (some at chunk boundaries, some held so that the clamp chases them over
+  // many frames), non-unit and invalid inputs. One call against 900 calls of
+  // one frame each, with and without clamp.
+  std::mt19937_64 rng(4242);
+  LimitSetSpec spec = FreeSet(3, 300.0);
+  spec.joints[1].swing = SwingEllipse{40.0, 60.0};
+  spec.joints[2].twist = TwistRange{-50.0, 50.0};
+  auto set = CompileOrDie(spec);
+  const size_t F = 900, J = 3;
+  std::vector<float> in;
+  std::array<float, 4> q[3] = {AxisAngle(1, 0, 0, 5), AxisAngle(0, 1, 0, 5),
+                               AxisAngle(0, 0, 1, 5)};
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (size_t f = 0; f < F; ++f) {
+    for (size_t j = 0; j < J; ++j) {
+      const bool jump = f % 341 == 340 || f % 97 == 0;
+      q[j] = Mul(AxisAngle(u(rng), u(rng), u(rng), jump ? 70.0 : 1.5), q[j]);
+      std::array<float, 4> v = q[j];
+      if (f % 113 == 7 && j == 1) {
+        for (float& c : v) c *= 2.5f;
+      }
+      if (f % 151 == 9 && j == 2) v[0] = std::nanf("");
+      Append(&in, v);
+    }
+  }
+  const auto t = Times(F, 0, 10000);
+  for (bool clamp : {false, true}) {
+    History whole(J), single(J);
+    SpeedResult a = RunSpeed(*set, in, t, &whole, clamp);
+    size_t fast = 0;
+    for (size_t f = 0; f < F; ++f) {
+      std::vector<float> one(in.begin() + 4 * J * f,
+                             in.begin() + 4 * J * (f + 1));
+      SpeedResult b = RunSpeed(*set, one, {t[f]}, &single, clamp);
+      for (size_t j = 0; j < J; ++j) {
+        EXPECT_EQ(a.status[J * f + j], b.status[j]) << f << " " << j;
+        // (The kernel's joint-major and one-frame paths round apart by an
+        // ulp, which a clamped history carries on: 1e-4 deg in 10 ms.)
+        EXPECT_NEAR(a.speed_excess[J * f + j], b.speed_excess[j],
+                    1e-5 * b.speed_excess[j] + 1e-2)
+            << f;
+        fast += (b.status[j] & kStatusTooFast) != 0;
+        if (clamp) {
+          for (int k = 0; k < 4; ++k) {
+            EXPECT_NEAR(a.clamped[4 * (J * f + j) + k], b.clamped[4 * j + k],
+                        1e-5)
+                << f << " " << j;
+          }
+        }
+      }
+    }
+    EXPECT_GT(fast, 20u) << clamp;
   }
 }
 

@@ -72,7 +72,7 @@ TEST(SubjectHistories, AnotherJointCountDropsTheHistory) {
   SpeedHistory* b = h.Use("set", "a", 4);
   EXPECT_FALSE(b->has_frame);
   b->rotations[15] = 1.0f;  // room for 4 joints
-  b->invalid[3] = 1;
+  b->status[3] = 1;
   EXPECT_EQ(h.size(), 1u);
 }
 

@@ -13,18 +13,17 @@
 /// max_speed_deg_s * dt, along the shortest arc (slerp), and that rotation is
 /// then clamped into the joint's swing and twist limits.
 ///
-/// How it is computed (speed_rule.cc, speed_filter.cc): with
+/// How it is computed (speed_filter.cc, speed_rule.cc): a SIMD filter in
+/// float32 passes the joints for which <q_p, q_f>^2 < cos^2(theta_max / 2)
+/// |q_p|^2 |q_f|^2 (with a margin over its rounding), in one pass over a
+/// batch's frames; cos^2(theta_max / 2) per joint is computed once per
+/// distinct frame gap, not per quaternion. The few that pass are decided in
+/// double precision by w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2 with
 /// w = |q_p|^2 |q_f|^2 - <q_p, q_f>^2 = sum_{i<k} (p_i f_k - p_k f_i)^2
-/// (Lagrange's identity, which keeps its precision for small angles where
-/// 1 - <q_p, q_f>^2 cancels), theta > theta_max <=>
-/// w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2, with sin^2(theta_max / 2) per
-/// joint computed once per distinct frame gap, not per quaternion. A SIMD
-/// filter over a frame's joints in float32 passes the joints that may be
-/// too fast (with a margin that covers its rounding); those are decided in
-/// double precision, and only for them are the angle (2 atan2(sqrt(w),
-/// |<q_p, q_f>|)) and the slerp, (sin(theta_max/2) n, cos(theta_max/2)) q_p
-/// with n the axis of q_f q_p^-1, computed. No trigonometric call per
-/// quaternion.
+/// (Lagrange's identity, which keeps its precision for small turns), and
+/// only for those too fast are the angle, 2 atan2(sqrt(w), |<q_p, q_f>|), and
+/// the turned rotation, (sin(theta_max/2) n, cos(theta_max/2)) q_p with n
+/// the axis of q_f q_p^-1, computed. No trigonometric call per quaternion.
 #ifndef JOINTLIMITS_CORE_SPEED_H_
 #define JOINTLIMITS_CORE_SPEED_H_
 
@@ -42,8 +41,9 @@ struct SpeedHistory {
   /// joint_count x 4 floats (x, y, z, w), any norm: the last frame's result
   /// rotation of each joint (clamped when that batch clamped, else its input).
   float* rotations = nullptr;
-  /// joint_count bytes: 1 when that frame's input of the joint was invalid.
-  uint8_t* invalid = nullptr;
+  /// joint_count bytes: that frame's status bytes (the rule reads
+  /// kStatusInvalidInput and kStatusRenormalized of them).
+  uint8_t* status = nullptr;
   /// The last frame's time, microseconds; meaningful when has_frame.
   int64_t time_us = 0;
   /// False until the subject's first frame (then the next frame has no
