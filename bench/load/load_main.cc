@@ -94,7 +94,22 @@ struct Scenario {
   bool clamp = false;
   bool report_excess = false;
   v1::Projection projection = v1::PROJECTION_RADIAL;
+  /// T=1: every batch names a subject (kTimedSubjects per stream, round
+  /// robin) and carries frame_time_us at 60 Hz, each subject's clock going
+  /// on from batch to batch: the speed rule runs (the generated set has a
+  /// max_speed_deg_s on every joint).
+  bool timed = false;
+  /// motion=walk: each joint's rotations in a payload are a random walk of
+  /// 2-degree steps (a 60 Hz clip at 120 deg/s) from its rest pose instead
+  /// of independent uniform rotations; a payload's first frame jumps back
+  /// to the rest pose.
+  bool walk = false;
 };
+
+/// Subjects per stream in a T=1 scenario.
+constexpr uint64_t kTimedSubjects = 16;
+/// 60 Hz in microseconds.
+constexpr int64_t kFrameUs = 16667;
 
 struct Options {
   std::vector<std::string> spawn, target;
@@ -131,7 +146,8 @@ bool ParseBool(const std::string& s) {
 }
 
 /// "S=1,W=32,B=1,J=30;S=1,W=8,B=64,J=30" (also C, M=stream|unary, clamp,
-/// excess, proj); keys not given keep the command line's values.
+/// excess, proj, T=0|1, motion=random|walk); keys not given keep the
+/// command line's values.
 std::vector<Scenario> ParseScenarios(const std::string& text,
                                      const Scenario& defaults) {
   std::vector<Scenario> out;
@@ -180,6 +196,13 @@ std::vector<Scenario> ParseScenarios(const std::string& text,
         s.clamp = ParseBool(v);
       } else if (k == "excess" || k == "report_excess") {
         s.report_excess = ParseBool(v);
+      } else if (k == "T" || k == "t" || k == "timed") {
+        s.timed = ParseBool(v);
+      } else if (k == "motion") {
+        if (v != "random" && v != "walk") {
+          throw std::runtime_error("scenario motion must be random or walk");
+        }
+        s.walk = v == "walk";
       } else if (k == "proj" || k == "projection") {
         if (!ParseProjection(v, &s.projection)) {
           throw std::runtime_error("scenario proj must be radial or nearest");
@@ -428,6 +451,8 @@ v1::LimitSet GeneratedLimitSet(int J) {
       l->mutable_twist()->set_min_deg(std::max(-20.0 - j, -180.0));
       l->mutable_twist()->set_max_deg(std::min(10.0 + 2 * j, 180.0));
     }
+    // For the speed rule (T=1 scenarios); unused without timestamps.
+    l->set_max_speed_deg_s(720.0 + 10.0 * j);
     if (j % 3 == 0) {
       float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)),
                     float(u(rng)) + 2.0f};
@@ -491,7 +516,8 @@ int PrepareLimitSet(const std::shared_ptr<grpc::Channel>& channel,
 
 /// A FrameBatch without seq, serialized once.
 grpc::Slice SerializedBatch(const Scenario& s, const std::string& set_name,
-                            uint32_t seed) {
+                            uint32_t seed,
+                            const std::vector<float>* rest = nullptr) {
   v1::FrameBatch b;
   b.set_limit_set(set_name);
   b.set_frame_count(uint32_t(s.B));
@@ -502,7 +528,36 @@ grpc::Slice SerializedBatch(const Scenario& s, const std::string& set_name,
   b.mutable_rotations()->Resize(int(quats * 4), 0.0f);
   float* r = b.mutable_rotations()->mutable_data();
   std::mt19937 rng(seed);
-  for (size_t i = 0; i < quats; ++i) SetUnitQuat(rng, r + 4 * i);
+  if (!s.walk) {
+    for (size_t i = 0; i < quats; ++i) SetUnitQuat(rng, r + 4 * i);
+  } else {
+    // Frame 0 at the joint's rest pose (given, else the identity), then
+    // each joint turns 2 degrees per frame about a random axis:
+    // q_f = (sin 1deg a, cos 1deg) q_{f-1}.
+    const size_t J = size_t(s.J);
+    for (size_t j = 0; j < J; ++j) {
+      const float* p = rest != nullptr ? &(*rest)[4 * j] : nullptr;
+      for (int k = 0; k < 4; ++k)
+        r[4 * j + k] = p ? p[k] : (k == 3 ? 1.0f : 0.0f);
+    }
+    std::normal_distribution<float> g;
+    const float sh = std::sin(1.0f * 3.14159265f / 180.0f);
+    const float ch = std::cos(1.0f * 3.14159265f / 180.0f);
+    for (size_t f = 1; f < size_t(s.B); ++f) {
+      for (size_t j = 0; j < J; ++j) {
+        float a[3] = {g(rng), g(rng), g(rng)};
+        const float n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        const float k = n > 0 ? sh / n : 0.0f;
+        const float dx = a[0] * k, dy = a[1] * k, dz = a[2] * k, dw = ch;
+        const float* p = r + 4 * ((f - 1) * J + j);
+        float* q = r + 4 * (f * J + j);
+        q[0] = dw * p[0] + dx * p[3] + dy * p[2] - dz * p[1];
+        q[1] = dw * p[1] + dy * p[3] + dz * p[0] - dx * p[2];
+        q[2] = dw * p[2] + dz * p[3] + dx * p[1] - dy * p[0];
+        q[3] = dw * p[3] - dx * p[0] - dy * p[1] - dz * p[2];
+      }
+    }
+  }
   std::string bytes;
   b.SerializeToString(&bytes);
   return grpc::Slice(bytes);
@@ -520,6 +575,37 @@ grpc::Slice SeqSlice(uint64_t seq) {
     buf[n++] = b;
   } while (seq);
   return grpc::Slice(buf, n);
+}
+
+void PutVarint(uint64_t v, std::string* out) {
+  do {
+    uint8_t b = v & 0x7f;
+    v >>= 7;
+    if (v) b |= 0x80;
+    out->push_back(char(b));
+  } while (v);
+}
+
+/// T=1: FrameBatch.subject (8) and frame_time_us (9, packed zigzag
+/// varints) of the batch with this seq, as their own slice: subject
+/// seq % kTimedSubjects, whose n-th batch (n = seq / kTimedSubjects) holds
+/// frames n*B .. n*B + B-1 of its 60 Hz clock.
+grpc::Slice TimesSlice(uint64_t seq, int frames) {
+  std::string out;
+  const std::string subject = "avatar-" + std::to_string(seq % kTimedSubjects);
+  out.push_back(char(0x42));
+  PutVarint(subject.size(), &out);
+  out += subject;
+  std::string packed;
+  const int64_t first = int64_t(seq / kTimedSubjects) * frames;
+  for (int f = 0; f < frames; ++f) {
+    const int64_t t = (first + f) * kFrameUs;
+    PutVarint(uint64_t(t) << 1 ^ uint64_t(t >> 63), &packed);
+  }
+  out.push_back(char(0x4a));
+  PutVarint(packed.size(), &out);
+  out += packed;
+  return grpc::Slice(out);
 }
 
 // ---------------------------------------------------------------------------
@@ -570,6 +656,7 @@ class SliceReader {
 struct ResultShape {
   uint64_t seq = 0;
   uint64_t status_len = 0, swing_len = 0, twist_len = 0, rotations_len = 0;
+  uint64_t speed_len = 0;
   bool has_error = false;
   bool malformed = false;
 };
@@ -601,6 +688,9 @@ ResultShape Scan(const std::vector<grpc::Slice>& slices) {
           break;
         case 7:
           r.has_error = true;
+          break;
+        case 9:
+          r.speed_len = v;
           break;
         default:
           break;
@@ -664,6 +754,8 @@ class Latch {
 
 struct Expect {
   uint64_t status_len, rotations_len, excess_len;
+  uint64_t speed_len = 0;  ///< with report_excess and T=1
+  int timed_frames = 0;    ///< T=1: frames per batch; 0: no timestamps
 };
 
 void Check(const ResultShape& r, uint64_t seq, const Expect& e, Tally* t) {
@@ -676,7 +768,8 @@ void Check(const ResultShape& r, uint64_t seq, const Expect& e, Tally* t) {
                     std::to_string(seq));
   }
   if (r.status_len != e.status_len || r.rotations_len != e.rotations_len ||
-      r.swing_len != e.excess_len || r.twist_len != e.excess_len) {
+      r.swing_len != e.excess_len || r.twist_len != e.excess_len ||
+      r.speed_len != e.speed_len) {
     return t->Error("FrameResult of the wrong shape: status " +
                     std::to_string(r.status_len) + " bytes (want " +
                     std::to_string(e.status_len) + "), rotations " +
@@ -790,8 +883,10 @@ class StreamClient final
       return false;
     }
     const uint64_t seq = first_ + uint64_t(inflight_);
-    grpc::Slice parts[2] = {SeqSlice(seq), payloads_[seq % payloads_.size()]};
-    grpc::ByteBuffer next(parts, 2);
+    grpc::Slice parts[3] = {SeqSlice(seq), payloads_[seq % payloads_.size()]};
+    if (expect_.timed_frames > 0)
+      parts[2] = TimesSlice(seq, expect_.timed_frames);
+    grpc::ByteBuffer next(parts, expect_.timed_frames > 0 ? 3 : 2);
     request_.Swap(&next);
     sent_[size_t(seq % uint64_t(window_))] = Clock::now();
     ++inflight_;
@@ -870,9 +965,12 @@ class UnaryCaller {
       s.previous = std::move(s.ctx);
       s.ctx = std::make_unique<grpc::ClientContext>();
     }
-    grpc::Slice parts[2] = {SeqSlice(s.seq),
+    grpc::Slice parts[3] = {SeqSlice(s.seq),
                             payloads_[s.seq % payloads_.size()]};
-    grpc::ByteBuffer next(parts, 2);
+    if (expect_.timed_frames > 0) {
+      parts[2] = TimesSlice(s.seq, expect_.timed_frames);
+    }
+    grpc::ByteBuffer next(parts, expect_.timed_frames > 0 ? 3 : 2);
     s.request.Swap(&next);
     s.sent = Clock::now();
     stub_->UnaryCall(s.ctx.get(), kEvaluateMethod, grpc::StubOptions(),
@@ -973,8 +1071,9 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
     stubs.push_back(std::make_unique<grpc::GenericStub>(ch));
 
   const uint64_t quats = uint64_t(s.B) * uint64_t(s.J);
-  const Expect expect{quats, s.clamp ? quats * 16 : 0,
-                      s.report_excess ? quats * 4 : 0};
+  const Expect expect{
+      quats, s.clamp ? quats * 16 : 0, s.report_excess ? quats * 4 : 0,
+      s.report_excess && s.timed ? quats * 4 : 0, s.timed ? s.B : 0};
   // Distinct random payloads per stream, fewer when batches are large.
   const uint64_t batch_bytes = quats * 16;
   const int variants = int(std::clamp<uint64_t>(
@@ -987,11 +1086,25 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   std::vector<std::unique_ptr<StreamClient>> streams;
   std::vector<std::unique_ptr<UnaryCaller>> callers;
   size_t request_bytes = 0;
+  // motion=walk starts at each joint's rest pose P C^-1 (the generated set's
+  // child frames are the identity), inside its limits.
+  std::vector<float> rest;
+  if (s.walk && o.limit_set.empty()) {
+    const v1::LimitSet set = GeneratedLimitSet(s.J);
+    for (const v1::JointLimit& l : set.joints()) {
+      const bool p = l.has_parent_frame();
+      rest.insert(
+          rest.end(),
+          {p ? l.parent_frame().x() : 0.0f, p ? l.parent_frame().y() : 0.0f,
+           p ? l.parent_frame().z() : 0.0f, p ? l.parent_frame().w() : 1.0f});
+    }
+  }
   for (int i = 0; i < s.S; ++i) {
     std::vector<grpc::Slice> payloads;
     for (int v = 0; v < variants; ++v) {
       payloads.push_back(SerializedBatch(
-          s, set_name, o.seed + 7919u * uint32_t(i) + uint32_t(v)));
+          s, set_name, o.seed + 7919u * uint32_t(i) + uint32_t(v),
+          rest.empty() ? nullptr : &rest));
     }
     request_bytes = payloads[0].size();
     grpc::GenericStub* stub = stubs[size_t(i % s.C)].get();
@@ -1048,6 +1161,8 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   j["C"] = s.C;
   j["clamp"] = s.clamp;
   j["report_excess"] = s.report_excess;
+  j["timed"] = s.timed;
+  j["motion"] = s.walk ? "walk" : "random";
   j["projection"] =
       s.projection == v1::PROJECTION_NEAREST ? "nearest" : "radial";
   j["repeat"] = repeat;
@@ -1131,7 +1246,8 @@ int Main(int argc, char** argv) {
   app.add_option(
       "--scenarios", o.scenarios,
       "';'-separated scenarios, e.g. \"S=1,W=32,B=1,J=30;S=1,W=8,B=64,J=30\" "
-      "(keys S W B J C M=stream|unary clamp excess proj); default: one "
+      "(keys S W B J C M=stream|unary clamp excess proj T=0|1 "
+      "motion=random|walk); default: one "
       "scenario from -S/-W/-B/-J");
   app.add_option("-S,--streams", o.defaults.S, "concurrent streams")
       ->capture_default_str();
@@ -1267,15 +1383,15 @@ int Main(int argc, char** argv) {
           }
           std::fprintf(
               stderr,
-              "%-6s %-6s S=%-3d W=%-4d B=%-5d J=%-3d C=%d%s%s  %10.0f "
+              "%-6s %-6s S=%-3d W=%-4d B=%-5d J=%-3d C=%d%s%s%s%s  %10.0f "
               "batches/s %11.0f "
               "frames/s  p50 %8.1f us  p99 %8.1f us  p99.9 %8.1f us%s%s\n",
               server.label.c_str(), s.unary ? "unary" : "stream", s.S, s.W, s.B,
               s.J, s.C, s.clamp ? " clamp" : "",
-              s.report_excess ? " excess" : "",
-              j["batches_per_s"].get<double>(), j["frames_per_s"].get<double>(),
-              j["p50_us"].get<double>(), j["p99_us"].get<double>(),
-              j["p999_us"].get<double>(),
+              s.report_excess ? " excess" : "", s.timed ? " T" : "",
+              s.walk ? " walk" : "", j["batches_per_s"].get<double>(),
+              j["frames_per_s"].get<double>(), j["p50_us"].get<double>(),
+              j["p99_us"].get<double>(), j["p999_us"].get<double>(),
               server.pid > 0
                   ? (" server " + j["server_cores"].dump() + " cores").c_str()
                   : "",

@@ -2,8 +2,9 @@
 // services and messages as jointlimits-server (jointlimits.v1.Constraints
 // and a minimal jointlimits.v1.LimitSets) but evaluating nothing. A batch's
 // FrameResult has the right shape: seq echoed, limit_set_version 1, one zero
-// status byte per quaternion, zero excess arrays when report_excess, the
-// input rotations copied when clamp, violating_frames 0.
+// status byte per quaternion, zero excess arrays when report_excess (the
+// speed excess too with frame_time_us), the input rotations copied when
+// clamp, violating_frames 0.
 //
 // The Stream reactor has the real server's structure (a read outstanding
 // while up to kPipelineDepth results wait to be written, request and result
@@ -46,6 +47,9 @@ void Echo(const v1::FrameBatch& in, v1::FrameResult* out) {
   if (in.report_excess()) {
     out->mutable_swing_excess_deg()->Resize(int(quats), 0.0f);
     out->mutable_twist_excess_deg()->Resize(int(quats), 0.0f);
+    if (in.frame_time_us_size() > 0) {
+      out->mutable_speed_excess_deg_s()->Resize(int(quats), 0.0f);
+    }
   }
   if (in.clamp()) {
     out->mutable_rotations()->Resize(in.rotations_size(), 0.0f);
