@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test bench bench-service bench-report bench-icount format clean image test-image test-manifests \
+.PHONY: all deps configure build run test lint test-scalar bench bench-service bench-report bench-icount format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -75,6 +75,22 @@ fuzz: deps
 ## Validates the Kubernetes manifests in docker/k8s/ (kubeconform, strict).
 test-manifests:
 	@docker/k8s/validate.sh
+
+## The lint phase (scripts/lint.sh): clang-format check, clang-tidy on the
+## project's translation units of $(BUILD) (built first), buf lint and buf
+## breaking against the last release tag. CI runs it after `make test`.
+LINT_STEPS ?=
+lint: build
+	@scripts/install-deps.sh --lint
+	@BUILD=$(BUILD) JOBS=$(JOBS) scripts/lint.sh $(LINT_STEPS)
+
+## The one-lane build (preset scalar: Highway's EMU128 target only, no SIMD
+## code compiled): the core's tests and every conformance vector.
+test-scalar: deps
+	@cmake --preset scalar >/dev/null
+	@cmake --build build/scalar -j $(JOBS) --target jointlimits_core_tests jointlimits_reference_tests jointlimits_vector_tests
+	@for t in core/jointlimits_core_tests core/jointlimits_reference_tests conformance/jointlimits_vector_tests; do \
+	  echo "== build/scalar/tests/$$t"; build/scalar/tests/$$t --gtest_brief=1 || exit 1; done
 
 format:
 	@git ls-files '*.cc' '*.h' | xargs clang-format -i

@@ -4,6 +4,8 @@
 # Docker build. Idempotent: installs only what is missing.
 #   scripts/install-deps.sh          build + test dependencies
 #   scripts/install-deps.sh --runtime  only the shared libraries the server needs
+#   scripts/install-deps.sh --lint     also the lint phase's tools (`make lint`):
+#                                      clang-tidy (Debian) and buf (Go module proxy)
 set -euo pipefail
 MODE="${1:-}"
 
@@ -28,6 +30,11 @@ BUILD_PKGS=(
   python3-venv python3-pip
   golang-go
 )
+# The lint phase (scripts/lint.sh): clang-format is above; clang-tidy 14.
+LINT_PKGS=(clang-tidy)
+# buf (lint and breaking-change checks of proto/), from the Go module proxy:
+# `go install` with the machine's Go (buf v1.75.0 needs Go >= 1.26.7).
+BUF_VERSION=v1.75.0
 RUNTIME_PKGS=(
   libgrpc++1.51 libgrpc29 libprotobuf32 libabsl20220623 libhwy1 libspdlog1.10 libfmt9
   libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libcivetweb1
@@ -36,6 +43,8 @@ RUNTIME_PKGS=(
 
 if [[ "${1:-}" == "--runtime" ]]; then
   PKGS=("${RUNTIME_PKGS[@]}")
+elif [[ "${1:-}" == "--lint" ]]; then
+  PKGS=("${BUILD_PKGS[@]}" "${LINT_PKGS[@]}")
 else
   PKGS=("${BUILD_PKGS[@]}")
 fi
@@ -64,15 +73,28 @@ check_go() {
   fi
 }
 
-if ((${#missing[@]} == 0)); then
-  check_go
-  exit 0
-fi
-
-echo "install-deps: installing ${missing[*]}" >&2
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+install_buf() {
+  # Into /usr/local/bin (GOBIN), once per machine; a build cache of its own.
+  local have
+  have=$(/usr/local/bin/buf --version 2>/dev/null || true)
+  [[ "v$have" == "$BUF_VERSION" ]] && return 0
+  GO=$(command -v go || echo /usr/local/go/bin/go)
+  echo "install-deps: installing buf $BUF_VERSION (go install, Go module proxy)" >&2
+  local cache
+  cache=$(mktemp -d)
+  $SUDO env GOBIN=/usr/local/bin GOCACHE="$cache/cache" GOPATH="$cache/gopath" \
+    GOFLAGS=-mod=mod "$GO" install "github.com/bufbuild/buf/cmd/buf@$BUF_VERSION"
+  $SUDO rm -rf "$cache"
+}
+
+if ((${#missing[@]} > 0)); then
+  echo "install-deps: installing ${missing[*]}" >&2
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+if [[ "$MODE" == "--lint" ]]; then install_buf; fi
 check_go

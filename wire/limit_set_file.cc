@@ -82,8 +82,9 @@ absl::StatusOr<v1::LimitSet> ParseLimitSetJson(absl::string_view json) {
   auto status = google::protobuf::util::JsonStringToMessage(
       google::protobuf::StringPiece(json.data(), json.size()), &set, options);
   if (!status.ok()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "not a LimitSet in protobuf JSON: ", std::string(status.message())));
+    const std::string why(status.message());
+    return absl::InvalidArgumentError(
+        absl::StrCat("not a LimitSet in protobuf JSON: ", why));
   }
   return set;
 }
