@@ -2,9 +2,10 @@
 # and the CLI `jointlimits`.
 
 # grpc.health.v1: jointlimits_health_proto (proto/CMakeLists.txt).
-add_library(jointlimits_client src/client.cc)
+add_library(jointlimits_client src/client.cc src/security.cc)
 add_library(jointlimits::client ALIAS jointlimits_client)
-target_include_directories(jointlimits_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(jointlimits_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jointlimits_client
   PUBLIC jointlimits_proto gRPC::grpc++ protobuf::libprotobuf
          absl::status absl::statusor absl::time absl::function_ref absl::strings
@@ -13,9 +14,10 @@ set_target_properties(jointlimits_client PROPERTIES POSITION_INDEPENDENT_CODE ON
 
 # The CLI. Local evaluation (--limits) goes through core/ with the one
 # wire-to-core converter (wire/convert.h in jointlimits_wire).
-add_library(jointlimits_cli_support STATIC cli/pose_csv.cc)
+add_library(jointlimits_cli_support STATIC cli/pose_csv.cc cli/connection.cc)
 target_include_directories(jointlimits_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(jointlimits_cli_support PUBLIC absl::status absl::statusor absl::strings)
+target_link_libraries(jointlimits_cli_support PUBLIC absl::status absl::statusor absl::strings
+  jointlimits_client CLI11::CLI11)
 
 add_executable(jointlimits
   cli/main.cc

@@ -30,6 +30,7 @@ esac
 cd "$work"
 export JOINTLIMITS_SERVER=$server
 export JOINTLIMITS_VECTORS_DIR=$src/tests/vectors
+export JOINTLIMITS_SOURCE_DIR=$src  # tests/server/jltls.py: the test PKI
 export PYTHONDONTWRITEBYTECODE=1
 exec "$py" -m pytest -q -p no:cacheprovider --basetemp="$work/pytest" \
   --rootdir="$src/client/python" "$src/client/python/tests"

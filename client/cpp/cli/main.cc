@@ -1,7 +1,9 @@
 // jointlimits: the command-line client of jointlimits-server, and a local
 // evaluator of limit-set files through core/ (`--limits FILE.json`).
 //
-//   jointlimits [--addr HOST:PORT] [--timeout S] COMMAND ...
+//   jointlimits [--addr HOST:PORT] [--timeout S] [--tls-ca FILE]
+//               [--tls-cert FILE --tls-key FILE] [--tls-server-name NAME]
+//               [--token-file FILE] [--lb round_robin] COMMAND ...
 //     put FILE.json [--expected-version N]
 //     get NAME [--out FILE]
 //     list [--json]
@@ -32,6 +34,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
 #include "cli/check_bvh.h"
+#include "cli/connection.h"
 #include "cli/exit_codes.h"
 #include "cli/fit_command.h"
 #include "cli/import_command.h"
@@ -51,6 +54,7 @@ using client::Client;
 struct GlobalFlags {
   std::string addr = "127.0.0.1:50051";
   double timeout_s = 30.0;
+  ConnectionFlags connection;
 };
 
 struct EvalFlags {
@@ -97,6 +101,9 @@ absl::StatusOr<std::unique_ptr<Client>> Connect(const GlobalFlags& g) {
   options.address = g.addr;
   options.timeout =
       g.timeout_s > 0 ? absl::Seconds(g.timeout_s) : absl::InfiniteDuration();
+  if (absl::Status s = ApplyConnectionFlags(g.connection, &options); !s.ok()) {
+    return s;
+  }
   return Client::Connect(options);
 }
 
@@ -475,6 +482,7 @@ int Main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast)
       ->capture_default_str();
+  AddConnectionFlags(&app, &g.connection);
   app.set_version_flag("--version", "jointlimits 0.1.0");
 
   std::string put_file;

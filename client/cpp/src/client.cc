@@ -7,6 +7,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "grpcpp/support/channel_arguments.h"
+#include "src/security.h"
 #include "wire/limit_set_file.h"
 
 namespace jointlimits::client {
@@ -266,6 +267,10 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(ClientOptions options) {
   std::shared_ptr<grpc::ChannelCredentials> credentials =
       options.credentials ? options.credentials
                           : grpc::InsecureChannelCredentials();
+  if (absl::Status s = ApplySecurityOptions(options, &credentials, &args);
+      !s.ok()) {
+    return s;
+  }
   auto channel = grpc::CreateCustomChannel(options.address, credentials, args);
   if (channel == nullptr) {
     return absl::InternalError(
@@ -287,6 +292,14 @@ void Client::PrepareUnary(grpc::ClientContext* context) const {
     context->set_deadline(DeadlineAfter(options_.timeout));
   }
   context->set_wait_for_ready(options_.wait_for_ready);
+  Authorize(context);
+}
+
+void Client::Authorize(grpc::ClientContext* context) const {
+  if (!options_.token.empty()) {
+    context->AddMetadata("authorization",
+                         absl::StrCat("Bearer ", options_.token));
+  }
 }
 
 absl::StatusOr<v1::LimitSet> Client::Put(const v1::LimitSet& set,
@@ -368,6 +381,7 @@ absl::StatusOr<std::unique_ptr<StreamSession>> Client::OpenStream(
     context->set_deadline(DeadlineAfter(options.timeout));
   }
   context->set_wait_for_ready(options_.wait_for_ready);
+  Authorize(context.get());
   auto stream = constraints_->Stream(context.get());
   if (stream == nullptr) {
     return absl::InternalError("Stream: could not start the call");

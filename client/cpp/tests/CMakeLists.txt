@@ -8,6 +8,7 @@ add_executable(jointlimits_client_test
   cli_test.cc
   cli_motion_test.cc
   pose_csv_test.cc
+  secure_test.cc
   vectors_test.cc)
 target_link_libraries(jointlimits_client_test PRIVATE
   jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
@@ -29,7 +30,8 @@ set(_jl_client_suites
   "cli|CliTest.*"
   "motion|CliMotionTest.*"
   "csv|PoseCsvTest.*"
-  "vectors|VectorsTest.*:VectorFilesTest.*")
+  "vectors|VectorsTest.*:VectorFilesTest.*"
+  "secure|SecureTest.*:LoadBalancingTest.*")
 foreach(entry ${_jl_client_suites})
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)

@@ -93,7 +93,8 @@ int FreePort() {
 }
 
 absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
-    bool seed_examples, std::vector<std::string> extra_args) {
+    bool seed_examples, std::vector<std::string> extra_args,
+    std::optional<TlsOptions> tls) {
   std::unique_ptr<TestServer> server(new TestServer());
   server->dir_ = std::make_unique<TempDir>();
   server->data_dir_ = server->dir_->File("data");
@@ -119,6 +120,7 @@ absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
     ClientOptions options;
     options.address = server->address_;
     options.timeout = absl::Milliseconds(500);
+    options.tls = tls;
     auto client = Client::Connect(options);
     if (!client.ok()) return client.status();
     const auto deadline =

@@ -6,10 +6,12 @@
 #include <sys/types.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "jointlimits/client/client.h"
 #include "tests/support/temp_dir.h"
 
 namespace jointlimits::client::testing {
@@ -30,9 +32,10 @@ class TestServer {
  public:
   /// Starts jointlimits-server with --listen 127.0.0.1:PORT --data-dir TMP
   /// (and --seed-dir examples/ when `seed_examples`) and waits until its
-  /// health check says SERVING.
+  /// health check says SERVING (over TLS with `tls`, for a TLS server).
   static absl::StatusOr<std::unique_ptr<TestServer>> Start(
-      bool seed_examples = false, std::vector<std::string> extra_args = {});
+      bool seed_examples = false, std::vector<std::string> extra_args = {},
+      std::optional<TlsOptions> tls = std::nullopt);
   ~TestServer();  // SIGTERM, then SIGKILL after 15 s
 
   const std::string& address() const { return address_; }

@@ -12,6 +12,7 @@ import (
 	"testing"
 	"time"
 
+	"google.golang.org/grpc"
 	healthpb "google.golang.org/grpc/health/grpc_health_v1"
 
 	"github.com/jointlimits/jointlimits/client/go/jointlimits"
@@ -59,6 +60,12 @@ type testServer struct {
 // launch starts jointlimits-server on a free loopback port with its data in
 // dir (seeded with examples/ when seed) and waits until it is SERVING.
 func launch(bin, dir string, seed bool) (*testServer, error) {
+	return launchWith(bin, dir, seed, nil)
+}
+
+// launchWith is launch with more server flags, and the dial options that
+// reach the server (TLS) for the readiness check.
+func launchWith(bin, dir string, seed bool, extra []string, dial ...grpc.DialOption) (*testServer, error) {
 	var lastLog string
 	for attempt := 0; attempt < 5; attempt++ {
 		l, err := net.Listen("tcp", "127.0.0.1:0")
@@ -78,6 +85,7 @@ func launch(bin, dir string, seed bool) (*testServer, error) {
 		if seed {
 			args = append(args, "--seed-dir", filepath.Join(sourceDir(), "examples"))
 		}
+		args = append(args, extra...)
 		logFile, err := os.Create(s.log)
 		if err != nil {
 			return nil, err
@@ -93,7 +101,7 @@ func launch(bin, dir string, seed bool) (*testServer, error) {
 			logFile.Close()
 			close(s.done)
 		}()
-		if s.waitServing(30 * time.Second) {
+		if s.waitServing(30*time.Second, dial...) {
 			return s, nil
 		}
 		s.Stop()
@@ -147,8 +155,8 @@ func TestMain(m *testing.M) {
 	os.Exit(code)
 }
 
-func (s *testServer) waitServing(timeout time.Duration) bool {
-	c, err := jointlimits.Dial(s.Addr)
+func (s *testServer) waitServing(timeout time.Duration, dial ...grpc.DialOption) bool {
+	c, err := jointlimits.Dial(s.Addr, dial...)
 	if err != nil {
 		return false
 	}

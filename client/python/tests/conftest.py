@@ -28,7 +28,11 @@ def _free_port() -> int:
 class Server:
     """A jointlimits-server child process with its own data directory."""
 
-    def __init__(self, data_dir: Path) -> None:
+    def __init__(self, data_dir: Path, args: tuple = (), **client_kwargs) -> None:
+        """args: more server flags; client_kwargs: how a Client reaches it
+        (tls=, token=) for the readiness check."""
+        self.args = list(args)
+        self.client_kwargs = client_kwargs
         self.data_dir = data_dir
         self.log_path = data_dir.parent / f"{data_dir.name}-server.log"
         self.proc = None
@@ -44,7 +48,7 @@ class Server:
                 self.proc = subprocess.Popen(
                     # No metrics port: the default would collide.
                     [SERVER, "--listen", self.addr, "--data-dir", str(self.data_dir),
-                     "--metrics-listen", "off"],
+                     "--metrics-listen", "off", *self.args],
                     stdout=log, stderr=subprocess.STDOUT)
             if self._wait_ready(timeout):
                 return self
@@ -55,7 +59,7 @@ class Server:
 
     def _wait_ready(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
-        with jointlimits.Client(self.addr, timeout=1.0) as c:
+        with jointlimits.Client(self.addr, timeout=1.0, **self.client_kwargs) as c:
             while time.monotonic() < deadline:
                 if self.proc.poll() is not None:
                     return False

@@ -21,6 +21,7 @@ from jointlimits.client import (
     JointLimitsError,
     LimitSetLike,
     Projection,
+    Tls,
     load_limit_set,
 )
 from jointlimits.v1 import jointlimits_pb2 as pb
@@ -34,6 +35,7 @@ __all__ = [
     "JointLimitsError",
     "LimitSetLike",
     "Projection",
+    "Tls",
     "load_limit_set",
     "pb",
     "STATUS_SWING_OUTSIDE",

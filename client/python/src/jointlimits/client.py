@@ -14,6 +14,7 @@ import grpc
 import numpy as np
 from google.protobuf import json_format
 
+from jointlimits import _wire
 from jointlimits.v1 import jointlimits_pb2 as pb
 from jointlimits.v1 import jointlimits_pb2_grpc as pb_grpc
 
@@ -24,6 +25,7 @@ __all__ = [
     "JointLimitsError",
     "LimitSetLike",
     "Projection",
+    "Tls",
     "load_limit_set",
     "STATUS_SWING_OUTSIDE",
     "STATUS_TWIST_OUTSIDE",
@@ -185,20 +187,19 @@ def _as_rotations(rotations: Any) -> np.ndarray:
     return r
 
 
-def _make_batch(seq: int, b: Batch) -> "tuple[pb.FrameBatch, tuple[int, int]]":
+def _make_batch(seq: int, b: Batch) -> "tuple[bytes, tuple[int, int], bool]":
+    """The serialized FrameBatch (the array's bytes go in as they are)."""
     r = _as_rotations(b.rotations)
-    msg = pb.FrameBatch(seq=seq, limit_set=b.limit_set, frame_count=r.shape[0],
-                        clamp=bool(b.clamp), projection=int(b.projection),
-                        report_excess=bool(b.report_excess),
-                        subject=b.subject)
-    msg.rotations.extend(r.ravel().tolist())
+    times = None
     if b.frame_time_us is not None:
-        t = np.asarray(b.frame_time_us, dtype=np.int64).ravel()
-        msg.frame_time_us.extend(t.tolist())
-    return msg, (r.shape[0], r.shape[1])
+        times = np.asarray(b.frame_time_us, dtype=np.int64).ravel()
+    data = _wire.encode_batch(seq, b.limit_set, r, bool(b.clamp),
+                              int(b.projection), bool(b.report_excess),
+                              b.subject, times)
+    return data, (r.shape[0], r.shape[1]), times is not None and times.size > 0
 
 
-def _result(msg: pb.FrameResult, shape: "tuple[int, int]", clamp: bool,
+def _result(msg: "_wire.RawResult", shape: "tuple[int, int]", clamp: bool,
             report_excess: bool, timed: bool = False) -> EvalResult:
     frames, joints = shape
     n = frames * joints
@@ -209,48 +210,146 @@ def _result(msg: pb.FrameResult, shape: "tuple[int, int]", clamp: bool,
                 grpc.StatusCode.INTERNAL,
                 f"server returned {got} {name} values, expected {want}")
 
-    check("status", len(msg.status), n)
-    status = np.frombuffer(msg.status, dtype=np.uint8).reshape(frames, joints).copy()
+    def floats(a: Optional[np.ndarray]) -> np.ndarray:
+        return np.zeros(0, dtype=np.float32) if a is None else a
+
+    check("status", msg.status.size, n)
+    status = msg.status.reshape(frames, joints)
     swing = twist = rotations = None
     if report_excess:
-        check("swing_excess_deg", len(msg.swing_excess_deg), n)
-        check("twist_excess_deg", len(msg.twist_excess_deg), n)
-        swing = np.asarray(msg.swing_excess_deg, dtype=np.float32).reshape(frames, joints)
-        twist = np.asarray(msg.twist_excess_deg, dtype=np.float32).reshape(frames, joints)
+        swing, twist = floats(msg.swing_excess_deg), floats(msg.twist_excess_deg)
+        check("swing_excess_deg", swing.size, n)
+        check("twist_excess_deg", twist.size, n)
+        swing, twist = swing.reshape(frames, joints), twist.reshape(frames, joints)
     speed = None
     if report_excess and timed:
-        check("speed_excess_deg_s", len(msg.speed_excess_deg_s), n)
-        speed = np.asarray(msg.speed_excess_deg_s, dtype=np.float32).reshape(frames, joints)
+        speed = floats(msg.speed_excess_deg_s)
+        check("speed_excess_deg_s", speed.size, n)
+        speed = speed.reshape(frames, joints)
     if clamp:
-        check("rotations", len(msg.rotations), 4 * n)
-        rotations = np.asarray(msg.rotations, dtype=np.float32).reshape(frames, joints, 4)
+        rotations = floats(msg.rotations)
+        check("rotations", rotations.size, 4 * n)
+        rotations = rotations.reshape(frames, joints, 4)
     return EvalResult(status=status, swing_excess_deg=swing, twist_excess_deg=twist,
                       rotations=rotations, violating_frames=msg.violating_frames,
                       limit_set_version=msg.limit_set_version, seq=msg.seq,
                       speed_excess_deg_s=speed)
 
 
+PathOrPem = Union[str, "os.PathLike[str]", bytes]
+"""A PEM file's path, or its content as bytes."""
+
+
+@dataclass(frozen=True)
+class Tls:
+    """TLS to a server started with --tls-cert (and mutual TLS when it has
+    --tls-client-ca).
+
+    Attributes:
+        ca: the CA certificates that sign the server's certificate (a PEM
+            file's path or its bytes); None: the system's roots.
+        cert, key: this client's certificate chain and private key, for
+            mutual TLS (both or neither).
+        server_name: the name the server's certificate must carry, when it
+            is not the address's host.
+    """
+
+    ca: Optional[PathOrPem] = None
+    cert: Optional[PathOrPem] = None
+    key: Optional[PathOrPem] = None
+    server_name: Optional[str] = None
+
+    def credentials(self) -> grpc.ChannelCredentials:
+        if (self.cert is None) != (self.key is None):
+            raise ValueError("Tls: cert and key go together")
+        return grpc.ssl_channel_credentials(
+            root_certificates=_pem(self.ca, "ca"),
+            private_key=_pem(self.key, "key"),
+            certificate_chain=_pem(self.cert, "cert"))
+
+
+def _pem(value: Optional[PathOrPem], what: str) -> Optional[bytes]:
+    if value is None or isinstance(value, bytes):
+        return value
+    try:
+        with open(value, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise ValueError(f"Tls.{what}: cannot read {os.fspath(value)}: "
+                         f"{e.strerror}") from None
+
+
+def _check_token(token: str) -> None:
+    # The value of an HTTP/2 header: visible ASCII, no spaces. The message
+    # never repeats the token.
+    if not token or any(not ("!" <= c <= "~") for c in token):
+        raise ValueError("token: empty, or contains a space or a character "
+                         "that cannot be sent in a header")
+
+
 class Client:
     """A connection to a jointlimits server.
 
     Args:
-        addr: "host:port" of the server (plaintext gRPC).
+        addr: "host:port" of the server (or a gRPC target such as
+            "dns:///jointlimits.ns.svc.cluster.local:50051").
         timeout: deadline in seconds of each unary call (None: no deadline).
         channel: an existing grpc.Channel to use instead of opening one (it
-            is then not closed by close()).
+            is then not closed by close(); tls and lb are then unused).
+        tls: None (plaintext, the server's default on loopback), True (TLS,
+            the system's CA certificates), a Tls, or grpc.ChannelCredentials.
+        token: a bearer token (the server's --tokens) sent with every call;
+            it appears in no error, log or repr.
+        lb: the gRPC load-balancing policy, "pick_first" or "round_robin"
+            (every address the name resolves to: a headless Service).
 
     Every method raises JointLimitsError (with .code) when the call fails.
     Use it as a context manager, or call close().
     """
 
     def __init__(self, addr: str, timeout: Optional[float] = 10.0, *,
-                 channel: Optional[grpc.Channel] = None) -> None:
+                 channel: Optional[grpc.Channel] = None,
+                 tls: Union[None, bool, Tls, grpc.ChannelCredentials] = None,
+                 token: Optional[str] = None,
+                 lb: Optional[str] = None) -> None:
         self.addr = addr
         self.timeout = timeout
+        self._metadata: tuple = ()
+        if token is not None:
+            _check_token(token)
+            self._metadata = (("authorization", f"Bearer {token}"),)
         self._owns_channel = channel is None
-        self._channel = channel or grpc.insecure_channel(addr, options=_CHANNEL_OPTIONS)
+        if channel is None:
+            options = list(_CHANNEL_OPTIONS)
+            if lb is not None:
+                if lb not in ("pick_first", "round_robin"):
+                    raise ValueError(f"lb: {lb!r} (want pick_first or round_robin)")
+                options.append(("grpc.lb_policy_name", lb))
+            if tls is None or tls is False:
+                channel = grpc.insecure_channel(addr, options=options)
+            else:
+                if tls is True:
+                    tls = Tls()
+                if isinstance(tls, Tls):
+                    if tls.server_name:
+                        options.append(("grpc.ssl_target_name_override",
+                                        tls.server_name))
+                    tls = tls.credentials()
+                channel = grpc.secure_channel(addr, tls, options=options)
+        self._channel = channel
         self._sets = pb_grpc.LimitSetsStub(self._channel)
-        self._constraints = pb_grpc.ConstraintsStub(self._channel)
+        # Batches and results through numpy (jointlimits._wire), not
+        # per-element protobuf fields.
+        self._evaluate = self._channel.unary_unary(
+            "/jointlimits.v1.Constraints/Evaluate",
+            request_serializer=None, response_deserializer=_wire.decode_result)
+        self._stream = self._channel.stream_stream(
+            "/jointlimits.v1.Constraints/Stream",
+            request_serializer=None, response_deserializer=_wire.decode_result)
+
+    def __repr__(self) -> str:
+        auth = ", token=<hidden>" if self._metadata else ""
+        return f"Client({self.addr!r}{auth})"
 
     def close(self) -> None:
         """Closes the channel (if this client opened it)."""
@@ -265,7 +364,8 @@ class Client:
 
     def _call(self, method: Any, request: Any) -> Any:
         try:
-            return method(request, timeout=self.timeout)
+            return method(request, timeout=self.timeout,
+                          metadata=self._metadata)
         except grpc.RpcError as e:
             raise JointLimitsError.from_rpc_error(e) from None
 
@@ -324,12 +424,11 @@ class Client:
             JointLimitsError: e.g. NOT_FOUND (unknown set), INVALID_ARGUMENT
                 (joint count differs from the set's).
         """
-        msg, shape = _make_batch(0, Batch(limit_set, rotations, clamp,
-                                          projection, report_excess, subject,
+        msg, shape, timed = _make_batch(0, Batch(limit_set, rotations, clamp,
+                                                 projection, report_excess, subject,
                                           frame_time_us))
-        resp = self._call(self._constraints.Evaluate, msg)
-        return _result(resp, shape, clamp, report_excess,
-                       len(msg.frame_time_us) > 0)
+        resp = self._call(self._evaluate, msg)
+        return _result(resp, shape, clamp, report_excess, timed)
 
     def stream(self, batches: Iterable[Batch], *, raise_errors: bool = True,
                timeout: Optional[float] = None) -> Iterator[EvalResult]:
@@ -348,20 +447,19 @@ class Client:
         options: dict = {}
         bad_input: list = []
 
-        def requests() -> Iterator[pb.FrameBatch]:
+        def requests() -> Iterator[bytes]:
             # Runs on a gRPC thread: a bad batch ends the requests and is
             # raised to the caller once the answered ones are out.
             try:
                 for seq, b in zip(itertools.count(1), batches):
-                    msg, shape = _make_batch(seq, b)
+                    msg, shape, timed = _make_batch(seq, b)
                     shapes[seq] = shape
-                    options[seq] = (bool(b.clamp), bool(b.report_excess),
-                                    len(msg.frame_time_us) > 0)
+                    options[seq] = (bool(b.clamp), bool(b.report_excess), timed)
                     yield msg
             except Exception as e:  # noqa: BLE001 - re-raised below
                 bad_input.append(e)
 
-        call = self._constraints.Stream(requests(), timeout=timeout)
+        call = self._stream(requests(), timeout=timeout, metadata=self._metadata)
         expected_seq = 1
         try:
             for resp in call:
@@ -372,7 +470,7 @@ class Client:
                 shape = shapes.pop(resp.seq)
                 clamp, report_excess, timed = options.pop(resp.seq)
                 expected_seq += 1
-                if resp.HasField("error"):
+                if resp.error is not None:
                     err = JointLimitsError(_status_code(resp.error.code),
                                            resp.error.message, seq=resp.seq)
                     if raise_errors:

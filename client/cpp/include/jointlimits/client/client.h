@@ -20,6 +20,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -53,6 +54,25 @@ inline constexpr uint8_t kInvalidInput = v1::STATUS_BIT_INVALID_INPUT;
 /// previous frame (only with timestamps: EvaluateOptions::frame_time_us).
 inline constexpr uint8_t kTooFast = v1::STATUS_BIT_TOO_FAST;
 
+/// TLS to a server started with --tls-cert, and mutual TLS (--tls-client-ca).
+struct TlsOptions {
+  /// CA certificates (PEM file) that sign the server's certificate; empty:
+  /// the system's roots.
+  std::string ca_file;
+  /// This client's certificate chain and private key (PEM files), for a
+  /// server that asks for one (mutual TLS); both or neither.
+  std::string cert_file;
+  std::string key_file;
+  /// The name the server's certificate must carry, when it is not the
+  /// address's host (e.g. an IP address, a certificate for a DNS name).
+  std::string server_name;
+};
+
+/// Channel credentials from `tls`'s files; INVALID_ARGUMENT naming the
+/// option and the file that cannot be read (never its content).
+absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> MakeTlsCredentials(
+    const TlsOptions& tls);
+
 /// How a Client reaches the server.
 struct ClientOptions {
   /// host:port of the server.
@@ -65,8 +85,18 @@ struct ClientOptions {
   /// Wait for the channel to connect (up to the deadline) instead of failing
   /// at once with UNAVAILABLE when the server cannot be reached.
   bool wait_for_ready = false;
-  /// nullptr: a plaintext channel (the server's default).
+  /// nullptr: a plaintext channel (the server's default), unless `tls`.
   std::shared_ptr<grpc::ChannelCredentials> credentials;
+  /// TLS (instead of `credentials`).
+  std::optional<TlsOptions> tls;
+  /// A bearer token (server --tokens), sent as `authorization: Bearer ...`
+  /// with every call. It appears in no error message.
+  std::string token;
+  /// The gRPC load-balancing policy: "" or "pick_first" (one connection), or
+  /// "round_robin" (every address the name resolves to, e.g.
+  /// `dns:///jointlimits.NS.svc.cluster.local:50051` for a headless
+  /// Service).
+  std::string load_balancing;
 };
 
 /// What Evaluate computes besides the status bytes.
@@ -253,6 +283,8 @@ class Client {
 
  private:
   void PrepareUnary(grpc::ClientContext* context) const;
+  /// Adds the bearer token, if any.
+  void Authorize(grpc::ClientContext* context) const;
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
