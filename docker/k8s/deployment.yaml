@@ -31,6 +31,13 @@ spec:
       labels:
         app.kubernetes.io/name: jointlimits
         app.kubernetes.io/component: server
+      # For a Prometheus that discovers pods by annotation (the usual
+      # kubernetes-pods scrape job); with the Prometheus Operator, use
+      # monitoring/servicemonitor.yaml instead.
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "9464"
+        prometheus.io/path: /metrics
     spec:
       # preStop (5 s) + the server's drain (--shutdown-timeout-s, 5 s) fit.
       terminationGracePeriodSeconds: 30
@@ -78,9 +85,16 @@ spec:
               value: info
             - name: JOINTLIMITS_MAX_MESSAGE_MB
               value: "64"
+            # Prometheus metrics (plaintext HTTP, GET /metrics) on the pod's
+            # address, as the image's default; per-joint series stay off.
+            - name: JOINTLIMITS_METRICS_LISTEN
+              value: 0.0.0.0:9464
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: metrics
+              containerPort: 9464
               protocol: TCP
           # Native gRPC probes (grpc.health.v1, the whole server: service "").
           # The server is NOT_SERVING while it starts and while it drains, so

@@ -15,7 +15,12 @@ are set; the pod runs as non-root; the server gets --read-only-dir DIR and DIR
 is a read-only mount (not subPath) of a ConfigMap of these manifests whose
 entries are limit sets (<name>.json, the protobuf JSON of LimitSet, with that
 name and a version, so that every replica reports the same versions); the
-PodDisruptionBudget leaves room to evict a pod.
+PodDisruptionBudget leaves room to evict a pod; the metrics port the
+server listens on (JOINTLIMITS_METRICS_LISTEN, the image's 0.0.0.0:9464 when
+unset) is a container port named `metrics`, not on loopback, and the pod's
+prometheus.io/* scrape annotations name it; a ServiceMonitor (monitoring/,
+the Prometheus Operator's) selects the Service and scrapes its metrics port
+with only the fields it knows.
 """
 
 import copy
@@ -27,6 +32,12 @@ import sys
 import yaml
 
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+IMAGE_METRICS_LISTEN = "0.0.0.0:9464"  # docker/Dockerfile's ENV
+DURATION_RE = re.compile(r"^[0-9]+(ms|s|m|h)$")
+SERVICEMONITOR_SPEC = {"selector", "endpoints", "namespaceSelector", "jobLabel",
+                       "targetLabels", "podTargetLabels", "sampleLimit"}
+SERVICEMONITOR_ENDPOINT = {"port", "path", "interval", "scrapeTimeout", "scheme",
+                           "honorLabels", "relabelings", "metricRelabelings"}
 
 
 def load(files):
@@ -109,6 +120,59 @@ def check(docs):
                     bad(path, d, f"ConfigMap {cm.get('name')} is not in these manifests")
                 elif cm.get("items"):
                     bad(path, d, f"ConfigMap volume {m['name']} lists items (new sets would not appear)")
+
+    # The metrics port: where the server listens, what the pod declares and
+    # what the scrape annotations say.
+    for labels, tpl, _ in templates:
+        meta = tpl.get("metadata", {})
+        for c in tpl["spec"]["containers"]:
+            env = {e["name"]: e.get("value") for e in c.get("env", [])}
+            listen = env.get("JOINTLIMITS_METRICS_LISTEN", IMAGE_METRICS_LISTEN)
+            if listen == "off":
+                continue
+            host, _, port = listen.rpartition(":")
+            named = {p.get("name"): p["containerPort"] for p in c.get("ports", [])}
+            if host in ("localhost", "[::1]") or host.startswith("127."):
+                problems.append(f"container {c['name']}: metrics on {listen}: loopback, "
+                                "Prometheus could not reach it")
+            if str(named.get("metrics")) != port:
+                problems.append(f"container {c['name']}: metrics listen on port {port}, but the "
+                                f"container port named metrics is {named.get('metrics')}")
+            ann = meta.get("annotations", {})
+            if ann.get("prometheus.io/scrape") == "true":
+                if ann.get("prometheus.io/port") != port:
+                    problems.append(f"pod annotation prometheus.io/port {ann.get('prometheus.io/port')!r} "
+                                    f"is not the metrics port {port}")
+                if ann.get("prometheus.io/path", "/metrics") != "/metrics":
+                    problems.append(f"pod annotation prometheus.io/path {ann.get('prometheus.io/path')!r}: "
+                                    "the server serves /metrics")
+
+    for path, d in by_kind.get("ServiceMonitor", []):
+        if d.get("apiVersion") != "monitoring.coreos.com/v1":
+            bad(path, d, f"apiVersion {d.get('apiVersion')!r}, want monitoring.coreos.com/v1")
+        spec = d.get("spec", {})
+        for key in set(spec) - SERVICEMONITOR_SPEC:
+            bad(path, d, f"spec.{key}: not a ServiceMonitor field")
+        selector = spec.get("selector", {}).get("matchLabels", {})
+        chosen = [s for _, s in by_kind.get("Service", [])
+                  if selects(selector, s.get("metadata", {}).get("labels", {}))]
+        if not chosen:
+            bad(path, d, "selector selects no Service of these manifests")
+        if not spec.get("endpoints"):
+            bad(path, d, "no endpoints")
+        for e in spec.get("endpoints", []):
+            for key in set(e) - SERVICEMONITOR_ENDPOINT:
+                bad(path, d, f"endpoint field {key}: not a ServiceMonitor field")
+            for s in chosen:
+                names = {p.get("name") for p in s["spec"].get("ports", [])}
+                if e.get("port") not in names:
+                    bad(path, d, f"endpoint port {e.get('port')!r} is no port of Service "
+                                 f"{s['metadata']['name']} ({sorted(n for n in names if n)})")
+            if e.get("path", "/metrics") != "/metrics":
+                bad(path, d, f"endpoint path {e.get('path')!r}: the server serves /metrics")
+            for key in ("interval", "scrapeTimeout"):
+                if key in e and not DURATION_RE.match(str(e[key])):
+                    bad(path, d, f"endpoint {key} {e[key]!r} is not a duration")
 
     def selects_a_template(selector):
         return any(selects(selector, labels) for labels, _, _ in templates)
@@ -224,6 +288,15 @@ MUTATIONS = {
         "broken.json", "{ joints: [ }")),
     "limit-set-without-version": ("lint", lambda ds: _first(ds, "ConfigMap")["data"].__setitem__(
         "elbow.json", json.dumps({"name": "elbow", "joints": [{"joint": "r_elbow"}]}))),
+    "scrape-annotation-wrong-port": ("lint", lambda ds: _first(ds, "Deployment")["spec"]["template"][
+        "metadata"]["annotations"].__setitem__("prometheus.io/port", "9465")),
+    "metrics-on-loopback": ("lint", lambda ds: [e.__setitem__("value", "127.0.0.1:9464")
+                                                for e in _container(ds)["env"]
+                                                if e["name"] == "JOINTLIMITS_METRICS_LISTEN"]),
+    "servicemonitor-unknown-port": ("lint", lambda ds: _first(ds, "ServiceMonitor")["spec"]["endpoints"][0]
+                                    .__setitem__("port", "metric")),
+    "servicemonitor-selects-nothing": ("lint", lambda ds: _first(ds, "ServiceMonitor")["spec"]["selector"][
+        "matchLabels"].__setitem__("app.kubernetes.io/name", "other")),
 }
 
 
@@ -236,8 +309,11 @@ def mutations(out_dir, files):
         os.makedirs(d, exist_ok=True)
         by_file = {}
         for path, doc in docs:
-            by_file.setdefault(os.path.basename(path), []).append(doc)
+            # monitoring/ files (CRDs) stay in a folder of their own.
+            sub = "monitoring" if os.path.basename(os.path.dirname(path)) == "monitoring" else ""
+            by_file.setdefault(os.path.join(sub, os.path.basename(path)), []).append(doc)
         for name, ds in by_file.items():
+            os.makedirs(os.path.dirname(os.path.join(d, name)), exist_ok=True)
             with open(os.path.join(d, name), "w", encoding="utf-8") as f:
                 yaml.safe_dump_all(ds, f, sort_keys=False)
         print(case, stage)

@@ -24,3 +24,9 @@ spec:
       targetPort: grpc
       protocol: TCP
       appProtocol: grpc
+    # For monitoring/servicemonitor.yaml: each replica's /metrics.
+    - name: metrics
+      port: 9464
+      targetPort: metrics
+      protocol: TCP
+      appProtocol: http

@@ -35,11 +35,18 @@ mkdir -p "$cache"
 
 self_test=0
 if (($# == 0)); then
-  set -- "$here"/*.yaml
+  set -- "$here"/*.yaml "$here"/monitoring/*.yaml
   self_test=1
 fi
+# files: every manifest (lint.py); api_files: those of the Kubernetes API
+# (kubeconform), not the Prometheus Operator's monitoring/ CRD objects.
 files=()
-for f in "$@"; do files+=("$(cd "$(dirname "$f")" && pwd)/$(basename "$f")"); done
+api_files=()
+for f in "$@"; do
+  abs="$(cd "$(dirname "$f")" && pwd)/$(basename "$f")"
+  files+=("$abs")
+  [[ $(basename "$(dirname "$abs")") == monitoring ]] || api_files+=("$abs")
+done
 
 passed=0
 failed=0
@@ -118,7 +125,7 @@ conform() {  # conform VERSION FILE... (quiet unless it fails)
 
 # --- the manifests -------------------------------------------------------------
 for v in $versions; do
-  if out=$(conform "$v" "${files[@]}" 2>&1); then
+  if out=$(conform "$v" "${api_files[@]}" 2>&1); then
     ok "kubeconform $kc_version -strict, Kubernetes $v: ${out##*Summary: }"
   else
     bad "kubeconform $kc_version -strict, Kubernetes $v:"
@@ -142,7 +149,7 @@ if ((self_test)); then
     rc=0
     case $stage in
       kubeconform) conform "$v_new" "$d"/*.yaml >"$d.out" 2>&1 || rc=$? ;;
-      lint) "$PY" "$here/lint.py" "$d"/*.yaml >"$d.out" 2>&1 || rc=$? ;;
+      lint) "$PY" "$here/lint.py" "$d"/*.yaml "$d"/monitoring/*.yaml >"$d.out" 2>&1 || rc=$? ;;
     esac
     if ((rc != 0)); then
       why=$(grep -v '^Summary' "$d.out" | head -1 | sed -e "s#$d/##g" -e 's/^lint: //' \

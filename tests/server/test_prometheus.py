@@ -149,3 +149,67 @@ def test_prometheus_reads_back_the_traffic(make_server, tmp_path):
         assert p99 is not None and 0 < p99 <= 10, p99
     finally:
         prom.stop()
+
+
+def _dashboard():
+    import importlib.util
+    path = jlserver.SOURCE_DIR / "docker" / "grafana" / "check_dashboard.py"
+    spec = importlib.util.spec_from_file_location("check_dashboard", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    dash = json.loads(module.DEFAULT.read_text())
+    return module, dash
+
+
+def test_every_dashboard_query_answers(make_server, tmp_path):
+    """Each query of docker/grafana's dashboard, run by a real Prometheus on
+    a real server's metrics, is valid PromQL and finds series: the names and
+    labels it uses are the server's."""
+    check, dash = _dashboard()
+    assert check.check(dash) == []
+    server = make_server(metrics=True)
+    prom = Prometheus(tmp_path, [f"127.0.0.1:{server.metrics_port()}"])
+    prom.start()
+    try:
+        put(server, jlserver.simple_set("dash", joints=2))
+        outside = jlserver.swing_twist_quat(0, 80, 120)
+        for i in range(5):
+            server.constraints().Evaluate(
+                batch(i, "dash", np.tile(outside, (4, 2, 1))), timeout=10)
+        list(server.constraints().Stream(
+            iter([batch(1, "dash", [[IDENTITY, IDENTITY]]),
+                  batch(2, "dash", [[IDENTITY]])]), timeout=20))
+        prom.wait_for({'jointlimits_frames_evaluated_total{limit_set="dash"}':
+                       21})
+        time.sleep(2.5)  # more scrapes after the traffic, for rate()
+        empty = []
+        for title, expr in check.queries(dash, rate_interval="30s",
+                                         job="jointlimits"):
+            url = (f"http://{prom.address}/api/v1/query?"
+                   + urllib.parse.urlencode({"query": expr}))
+            with urllib.request.urlopen(url, timeout=10) as r:
+                body = json.load(r)
+            assert body["status"] == "success", (title, expr, body)
+            if not body["data"]["result"]:
+                empty.append((title, expr))
+        assert not empty, f"queries that found no series: {empty}"
+    finally:
+        prom.stop()
+
+
+def test_the_dashboard_check_rejects_broken_dashboards():
+    check, dash = _dashboard()
+    broken = {
+        "overlap": lambda d: d["panels"][1]["gridPos"].update(x=0, y=0),
+        "repeated id": lambda d: d["panels"][1].update(id=d["panels"][0]["id"]),
+        "unbalanced": lambda d: d["panels"][0]["targets"][0].update(
+            expr="sum(rate(x[1m])"),
+        "undefined variable": lambda d: d["panels"][0]["targets"][0].update(
+            expr="up{job=\"$nope\"}"),
+        "off the grid": lambda d: d["panels"][0]["gridPos"].update(x=20, w=8),
+        "no datasource variable": lambda d: d["templating"]["list"].pop(0),
+    }
+    for name, mutate in broken.items():
+        d = json.loads(json.dumps(dash))
+        mutate(d)
+        assert check.check(d), f"the check accepted a dashboard with {name}"
