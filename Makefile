@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test lint test-scalar bench bench-service bench-report bench-icount format clean image test-image test-manifests \
+.PHONY: all deps configure build run test lint test-scalar bench bench-service bench-clients bench-report bench-icount format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -33,12 +33,22 @@ bench: build
 	$(BUILD)/bench/jointlimits-bench
 
 ## The service against the null (echo) server, side by side, on the issue's
-## scenarios (figures, not a test); bench-report regenerates bench/RESULTS.md.
+## scenarios (figures, not a test), the real server with its metrics off and
+## on (`real+metrics`, a free port) in the same run; bench-report regenerates
+## bench/RESULTS.md.
 bench-service: build
 	$(BUILD)/bench/load/jointlimits-load \
 	  --spawn null=$(BUILD)/bench/load/jointlimits-null-server \
-	  --spawn real=$(BUILD)/server/jointlimits-server --repeat 2 --duration 3 \
+	  --spawn real=$(BUILD)/server/jointlimits-server \
+	  --spawn 'real+metrics=$(BUILD)/server/jointlimits-server --metrics-listen 127.0.0.1:0' \
+	  --repeat 2 --duration 3 \
 	  --scenarios 'S=1,W=32,B=1,J=30,clamp=1;S=1,W=8,B=64,J=30,clamp=1;S=1,W=1,B=1,J=30,clamp=1'
+
+## Frames/s of the Python client against the C++ client on the same scenarios
+## (bench/clients/compare.py; figures, not a test).
+bench-clients: build
+	/usr/bin/python3 bench/clients/compare.py $(BUILD)/server/jointlimits-server \
+	  $(BUILD)/bench/jointlimits-client-fps
 
 bench-report: build
 	BUILD=$(BUILD) bench/report.sh

@@ -12,3 +12,9 @@ add_subdirectory(load)
 # jointlimits-kernel-icount: the kernel under callgrind (bench/kernel_icount.sh).
 add_executable(jointlimits-kernel-icount kernel_icount.cc)
 target_link_libraries(jointlimits-kernel-icount PRIVATE jointlimits_core)
+
+# jointlimits-client-fps: frames/s through the C++ client library, compared
+# with the Python client's on the same scenario (bench/clients/compare.py,
+# `make bench-clients`).
+add_executable(jointlimits-client-fps clients/client_fps.cc)
+target_link_libraries(jointlimits-client-fps PRIVATE jointlimits_client CLI11::CLI11)
