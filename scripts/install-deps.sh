@@ -93,6 +93,17 @@ install_buf() {
 if ((${#missing[@]} > 0)); then
   echo "install-deps: installing ${missing[*]}" >&2
   export DEBIAN_FRONTEND=noninteractive
+  # Debian's prometheus package starts its daemon when installed (on :9090);
+  # the tests start Prometheus servers of their own, and a container build
+  # has no init to start one: forbid service starts during this install, the
+  # Debian way (policy-rc.d), unless a policy is there already.
+  policy=/usr/sbin/policy-rc.d
+  if [[ " ${missing[*]} " == *" prometheus "* && ! -e $policy ]]; then
+    printf '#!/bin/sh\n# install-deps.sh: no service starts while it installs\nexit 101\n' |
+      $SUDO tee "$policy" >/dev/null
+    $SUDO chmod 755 "$policy"
+    trap '$SUDO rm -f "$policy"' EXIT
+  fi
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi

@@ -1,5 +1,6 @@
 #include "server/grpc_metrics.h"
 
+#include <atomic>
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
@@ -30,7 +31,9 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
   ~MetricsInterceptor() override {
     // A call that ended without sending a status (cancelled before its
     // handler finished) counts as Canceled, so started == handled.
-    if (!handled_) Handled(static_cast<int>(grpc::StatusCode::CANCELLED));
+    if (!handled_.exchange(true)) {
+      Handled(static_cast<int>(grpc::StatusCode::CANCELLED));
+    }
   }
 
   void Intercept(
@@ -46,7 +49,7 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
     }
     if (methods->QueryInterceptionHookPoint(
             InterceptionHookPoints::PRE_SEND_STATUS) &&
-        !handled_) {
+        !handled_.exchange(true)) {
       Handled(static_cast<int>(methods->GetSendStatus().error_code()));
     }
     methods->Proceed();
@@ -54,7 +57,6 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
 
  private:
   void Handled(int code) {
-    handled_ = true;
     if (code < 0 || code >= static_cast<int>(method_->handled.size())) {
       code = static_cast<int>(grpc::StatusCode::UNKNOWN);
     }
@@ -66,7 +68,8 @@ class MetricsInterceptor final : public grpc::experimental::Interceptor {
 
   const GrpcMetrics::Method* const method_;
   const std::chrono::steady_clock::time_point start_;
-  bool handled_ = false;
+  /// Reads and writes of one stream may be intercepted on two threads.
+  std::atomic<bool> handled_{false};
 };
 
 class MetricsInterceptorFactory final

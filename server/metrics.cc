@@ -157,19 +157,22 @@ class LiveCollectable final : public prometheus::Collectable {
 
 std::array<uint64_t, kOutsideKinds> CountOutside(const uint8_t* status,
                                                  size_t n) {
-  uint64_t swing = 0, twist = 0;
+  std::array<uint64_t, kOutsideKinds> count{};
   size_t i = 0;
   for (; i + 8 <= n; i += 8) {
     uint64_t word;
     std::memcpy(&word, status + i, 8);
-    swing += std::popcount(word & (kByteOnes * kStatusSwingOutside));
-    twist += std::popcount(word & (kByteOnes * kStatusTwistOutside));
+    for (size_t k = 0; k < kOutsideKinds; ++k) {
+      count[k] +=
+          std::popcount(word & (kByteOnes * kOutsideKindTable[k].status_bit));
+    }
   }
   for (; i < n; ++i) {
-    swing += (status[i] & kStatusSwingOutside) != 0;
-    twist += (status[i] & kStatusTwistOutside) != 0;
+    for (size_t k = 0; k < kOutsideKinds; ++k) {
+      count[k] += (status[i] & kOutsideKindTable[k].status_bit) != 0;
+    }
   }
-  return {swing, twist};
+  return count;
 }
 
 const char* GrpcCodeName(int code) {
@@ -284,8 +287,8 @@ Metrics::SetCounters& Metrics::SetLocked(absl::string_view name) {
   counters->frames = &frames_.Add({{"limit_set", label}});
   counters->rotations = &rotations_.Add({{"limit_set", label}});
   for (size_t k = 0; k < kOutsideKinds; ++k) {
-    counters->outside[k] =
-        &outside_.Add({{"limit_set", label}, {"kind", kOutsideKindNames[k]}});
+    counters->outside[k] = &outside_.Add(
+        {{"limit_set", label}, {"kind", kOutsideKindTable[k].label}});
   }
   SetCounters& ref = *counters;
   sets_.emplace(label, std::move(counters));
@@ -310,9 +313,10 @@ const EntryMetrics& Metrics::For(const LimitSetEntry& entry) {
       auto [it, added] = set.joints.try_emplace(joint);
       if (added) {
         for (size_t k = 0; k < kOutsideKinds; ++k) {
-          it->second[k] = &joint_outside_.Add({{"limit_set", set.label},
-                                               {"joint", joint},
-                                               {"kind", kOutsideKindNames[k]}});
+          it->second[k] =
+              &joint_outside_.Add({{"limit_set", set.label},
+                                   {"joint", joint},
+                                   {"kind", kOutsideKindTable[k].label}});
         }
       }
       m->joints.push_back(it->second);
@@ -335,15 +339,17 @@ void Metrics::RecordBatch(const LimitSetEntry& entry, const BatchCounts& counts,
     }
   }
   kernel_seconds_.Observe(counts.kernel_seconds);
-  if (!m.joints.empty() && status != nullptr &&
-      (counts.outside[0] | counts.outside[1]) != 0) {
+  uint64_t any_outside = 0;
+  for (const uint64_t n : counts.outside) any_outside |= n;
+  if (!m.joints.empty() && status != nullptr && any_outside != 0) {
     const size_t joints = m.joints.size();  // <= kMaxJointsPerSet
     std::array<std::array<uint32_t, kOutsideKinds>, kMaxJointsPerSet>
         per_joint{};
-    for (size_t i = 0; i < counts.rotations; ++i) {
-      const size_t j = i % joints;
-      per_joint[j][0] += (status[i] & kStatusSwingOutside) != 0;
-      per_joint[j][1] += (status[i] & kStatusTwistOutside) != 0;
+    for (size_t i = 0, j = 0; i < counts.rotations; ++i) {
+      for (size_t k = 0; k < kOutsideKinds; ++k) {
+        per_joint[j][k] += (status[i] & kOutsideKindTable[k].status_bit) != 0;
+      }
+      if (++j == joints) j = 0;
     }
     for (size_t j = 0; j < joints; ++j) {
       for (size_t k = 0; k < kOutsideKinds; ++k) {

@@ -19,6 +19,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/synchronization/mutex.h"
+#include "jointlimits/core/evaluate.h"
 #include "prometheus/counter.h"
 #include "prometheus/exposer.h"
 #include "prometheus/family.h"
@@ -28,12 +29,18 @@
 
 namespace jointlimits::server {
 
-/// The rotations of one batch outside their limit, by kind.
-enum class OutsideKind : uint8_t { kSwing, kTwist };
-inline constexpr size_t kOutsideKinds = 2;
-/// The `kind` label of each OutsideKind.
-inline constexpr std::array<const char*, kOutsideKinds> kOutsideKindNames = {
-    "swing", "twist"};
+/// A kind of rotation outside its limit: the `kind` label of
+/// jointlimits_rotations_outside_total and the status-byte bit it counts.
+struct OutsideKind {
+  const char* label;
+  uint8_t status_bit;
+};
+/// Every kind counted, one line each.
+inline constexpr OutsideKind kOutsideKindTable[] = {
+    {"swing", kStatusSwingOutside},
+    {"twist", kStatusTwistOutside},
+};
+inline constexpr size_t kOutsideKinds = std::size(kOutsideKindTable);
 
 /// What one evaluated batch adds to the counters.
 struct BatchCounts {
@@ -44,8 +51,8 @@ struct BatchCounts {
   double kernel_seconds = 0;
 };
 
-/// Counts the status bytes with each OutsideKind's bit set, 8 bytes at a
-/// time (a popcount per word and kind, no branch per byte).
+/// Counts the status bytes with each kind's bit set, 8 bytes at a time (a
+/// popcount per word and kind, no branch per byte).
 std::array<uint64_t, kOutsideKinds> CountOutside(const uint8_t* status,
                                                  size_t n);
 

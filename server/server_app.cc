@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <memory>
@@ -139,7 +140,8 @@ int RunServer(const ServerFlags& flags) {
   // The metrics endpoint first: a port in use fails the start before the
   // gRPC port is taken.
   Registry registry;
-  const ConstraintsService* stream_source = nullptr;
+  // Set once the service exists; read by the endpoint's threads.
+  std::atomic<const ConstraintsService*> stream_source{nullptr};
   std::unique_ptr<Metrics> metrics;
   std::unique_ptr<GrpcMetrics> grpc_metrics;
   std::unique_ptr<MetricsEndpoint> metrics_endpoint;
@@ -149,7 +151,9 @@ int RunServer(const ServerFlags& flags) {
     options.per_joint = flags.metrics_per_joint;
     options.version = JOINTLIMITS_VERSION;
     metrics = std::make_unique<Metrics>(options, &registry, [&stream_source] {
-      return stream_source == nullptr ? 0 : stream_source->active_streams();
+      const ConstraintsService* source =
+          stream_source.load(std::memory_order_acquire);
+      return source == nullptr ? 0 : source->active_streams();
     });
     grpc_metrics = std::make_unique<GrpcMetrics>(
         metrics->registry().get(),
@@ -191,7 +195,7 @@ int RunServer(const ServerFlags& flags) {
                               metrics.get());
   ConstraintsService constraints(&registry, &state, auth.get(), flags.limits,
                                  metrics.get());
-  stream_source = &constraints;
+  stream_source.store(&constraints, std::memory_order_release);
   // The endpoint's threads read `constraints` at every scrape: stop them
   // before it goes, on every way out.
   absl::Cleanup stop_metrics = [&metrics_endpoint] {

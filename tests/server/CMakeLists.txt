@@ -22,6 +22,14 @@ add_test(NAME server.security_unit COMMAND jointlimits_server_security_test)
 set_tests_properties(server.security_unit PROPERTIES
   LABELS "server;unit" TIMEOUT 60)
 
+# The metrics' count and label cap, the health state.
+add_executable(jointlimits_server_metrics_test metrics_lib_test.cc)
+target_link_libraries(jointlimits_server_metrics_test
+  PRIVATE jointlimits_server_lib GTest::gtest_main)
+add_test(NAME server.metrics_unit COMMAND jointlimits_server_metrics_test)
+set_tests_properties(server.metrics_unit PROPERTIES
+  LABELS "server;unit" TIMEOUT 60)
+
 # Integration tests of jointlimits-server: pytest modules run by Debian's
 # /usr/bin/python3 (which has grpcio, protobuf and numpy). Each starts real
 # server processes on free loopback ports with temporary data directories and
