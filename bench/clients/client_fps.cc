@@ -37,7 +37,9 @@ int Main(int argc, char** argv) {
   app.add_option("--seed", seed);
   CLI11_PARSE(app, argc, argv);
 
-  auto client = Client::Connect({.address = addr});
+  jointlimits::client::ClientOptions connect;
+  connect.address = addr;
+  auto client = Client::Connect(connect);
   if (!client.ok()) {
     std::fprintf(stderr, "%s\n", client.status().ToString().c_str());
     return 1;
@@ -57,8 +59,9 @@ int Main(int argc, char** argv) {
       n += (rotations[i + k] = normal(rng)) * rotations[i + k];
     for (int k = 0; k < 4; ++k) rotations[i + k] /= std::sqrt(n);
   }
-  const jointlimits::client::EvaluateOptions options{.clamp = true,
-                                                     .report_excess = true};
+  jointlimits::client::EvaluateOptions options;
+  options.clamp = true;
+  options.report_excess = true;
   // As a caller would: a batch built from its array for every call.
   const auto start = std::chrono::steady_clock::now();
   size_t answered = 0;
@@ -72,7 +75,9 @@ int Main(int argc, char** argv) {
       answered += r->status().size() == frames * joints;
     }
   } else {
-    auto stream = (*client)->OpenStream({.window = window});
+    jointlimits::client::StreamOptions stream_options;
+    stream_options.window = window;
+    auto stream = (*client)->OpenStream(stream_options);
     if (!stream.ok()) return 1;
     for (size_t b = 0; b < batches; ++b) {
       auto sent = (*stream)->Send(
