@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gtest/gtest.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "jointlimits/core/evaluate.h"
@@ -56,7 +57,7 @@ TEST(MetricsTest, LimitSetLabelsStopAtTheCap) {
   Metrics metrics(options, &registry, [] { return size_t{0}; });
   BatchCounts counts{.frames = 2, .rotations = 2};
   for (int i = 0; i < 6; ++i) {
-    auto entry = Entry("s" + std::to_string(i));
+    auto entry = Entry(absl::StrCat("s", i));
     metrics.RecordBatch(*entry, counts, nullptr);
     metrics.RecordBatch(*entry, counts, nullptr);  // the cached counters
   }

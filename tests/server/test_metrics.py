@@ -3,6 +3,7 @@ traffic sent, bounded labels, the flag's error and off cases."""
 
 import os
 import queue
+import re
 import socket
 import subprocess
 import time
@@ -240,3 +241,10 @@ def test_unknown_names_share_one_series(make_server, kind):
     assert sample(m, "jointlimits_batch_errors_total", limit_set="",
                   code="NotFound") == len(names)
     assert not any("nope" in str(k) for k in m)
+
+
+def test_build_info_names_the_simd_target_in_use(make_server):
+    s = make_server(metrics=True, args=["--simd", "scalar"])
+    used = re.search(r"SIMD: evaluating with (\S+)", s.started_log()).group(1)
+    info = [dict(k[1]) for k in scrape(s) if k[0] == "jointlimits_build_info"]
+    assert [i["simd_target"] for i in info] == [used], (info, used)

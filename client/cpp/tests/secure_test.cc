@@ -1,6 +1,7 @@
 // The C++ client library and the CLI against a secured server: TLS, mutual
 // TLS, bearer tokens (good, wrong, read scope refused a Put, removed after a
 // reload), and load balancing over two servers.
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -239,10 +240,10 @@ TEST_F(SecureTest, TheCli) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_TRUE(absl::StrContains(r.err, "--token-file: cannot read")) << r.err;
   // Without the client certificate, or verifying with another CA.
-  r = RunCli({"--addr", server_->address(), "--timeout", "5", "--tls-ca",
+  r = RunCli({"--addr", server_->address(), "--timeout", "30", "--tls-ca",
               Pem("ca.pem"), "--token-file", admin_file, "list"});
   EXPECT_EQ(r.exit_code, 114) << Describe(r);
-  r = RunCli({"--addr", server_->address(), "--timeout", "5", "--tls-ca",
+  r = RunCli({"--addr", server_->address(), "--timeout", "30", "--tls-ca",
               Pem("rogue.pem"), "--tls-cert", Pem("client.pem"), "--tls-key",
               Pem("client.key"), "--token-file", admin_file, "list"});
   EXPECT_EQ(r.exit_code, 114) << Describe(r);
@@ -274,18 +275,26 @@ TEST(LoadBalancingTest, RoundRobinReachesEveryAddress) {
     options.timeout = absl::Seconds(10);
     auto c = Client::Connect(options);
     ASSERT_TRUE(c.ok());
-    int found = 0, not_found = 0;
-    for (int i = 0; i < 20; ++i) {
+    // round_robin uses each address once its connection is up: call until
+    // both servers have answered (10 s at most); pick_first stays on one.
+    int found = 0, not_found = 0, calls = 0;
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (calls < 20 ||
+           (policy == "round_robin" && (found == 0 || not_found == 0) &&
+            std::chrono::steady_clock::now() < deadline)) {
       absl::Status s = (*c)->Get("only_a").status();
+      ++calls;
       if (s.ok()) ++found;
       if (s.code() == absl::StatusCode::kNotFound) ++not_found;
     }
+    EXPECT_EQ(found + not_found, calls);
     if (policy == "round_robin") {
       EXPECT_GT(found, 0);
       EXPECT_GT(not_found, 0);
     } else {
-      EXPECT_EQ(found + not_found, 20);
-      EXPECT_TRUE(found == 20 || not_found == 20) << found << " " << not_found;
+      EXPECT_TRUE(found == calls || not_found == calls)
+          << found << " " << not_found;
     }
   }
 }

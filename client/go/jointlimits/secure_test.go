@@ -180,8 +180,11 @@ func TestRoundRobinReachesEveryServer(t *testing.T) {
 	r := manual.NewBuilderWithScheme("jltest")
 	r.InitialState(resolver.State{Addresses: []resolver.Address{{Addr: a.Addr}, {Addr: b.Addr}}})
 	c := dialAddr(t, "jltest:///jointlimits", grpc.WithResolvers(r), jointlimits.WithRoundRobin())
+	// round_robin uses each address once its connection is up: call until
+	// both servers have answered (10 s at most).
 	found, missing := 0, 0
-	for i := 0; i < 20; i++ {
+	deadline := time.Now().Add(10 * time.Second)
+	for i := 0; i < 20 || ((found == 0 || missing == 0) && time.Now().Before(deadline)); i++ {
 		_, err := c.Get(ctx, "only_a")
 		switch jointlimits.Code(err) {
 		case codes.OK:
