@@ -136,8 +136,11 @@ absl::Status Evaluate(const RegistrySnapshot& snapshot,
     }
     counts.frames = frames;
     counts.rotations = quats;
-    // Only a batch with a frame outside has status bytes to count.
-    if (violating != 0) counts.outside = CountOutside(out.status, quats);
+    // Only a batch with a frame outside (or timed, for the speed rule) has
+    // status bytes to count.
+    if (violating != 0 || in.speed != nullptr) {
+      counts.outside = CountOutside(out.status, quats);
+    }
     metrics->RecordBatch(*entry, counts, out.status);
   }
   result->set_limit_set_version(entry->version());

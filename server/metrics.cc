@@ -28,7 +28,9 @@ struct Metrics::SetCounters {
   std::array<prometheus::Counter*, kOutsideKinds> outside{};
   absl::flat_hash_map<int, prometheus::Counter*> errors;
   /// Joint name -> its counters by kind (per_joint only).
-  absl::flat_hash_map<std::string, std::array<prometheus::Counter*, 2>> joints;
+  absl::flat_hash_map<std::string,
+                      std::array<prometheus::Counter*, kOutsideKinds>>
+      joints;
 };
 
 struct EntryMetrics {
@@ -227,8 +229,9 @@ Metrics::Metrics(const Options& options, const Registry* registry,
       outside_(prometheus::BuildCounter()
                    .Name("jointlimits_rotations_outside_total")
                    .Help("Rotations found outside their limit, by limit set "
-                         "and kind (swing, twist); a rotation outside in "
-                         "both counts once in each.")
+                         "and kind (swing, twist, speed: faster than "
+                         "max_speed_deg_s); a rotation outside in several "
+                         "counts once in each.")
                    .Register(*registry_)),
       joint_outside_(prometheus::BuildCounter()
                          .Name("jointlimits_joint_rotations_outside_total")

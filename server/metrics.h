@@ -39,6 +39,7 @@ struct OutsideKind {
 inline constexpr OutsideKind kOutsideKindTable[] = {
     {"swing", kStatusSwingOutside},
     {"twist", kStatusTwistOutside},
+    {"speed", kStatusTooFast},
 };
 inline constexpr size_t kOutsideKinds = std::size(kOutsideKindTable);
 

@@ -248,3 +248,27 @@ def test_build_info_names_the_simd_target_in_use(make_server):
     used = re.search(r"SIMD: evaluating with (\S+)", s.started_log()).group(1)
     info = [dict(k[1]) for k in scrape(s) if k[0] == "jointlimits_build_info"]
     assert [i["simd_target"] for i in info] == [used], (info, used)
+
+
+def test_rotations_too_fast_count_as_speed(make_server):
+    s = make_server(metrics=True)
+    fast = jlserver.simple_set("fast", half_angle=60.0, twist=(-90.0, 90.0))
+    fast.joints[0].max_speed_deg_s = 90.0
+    put(s, fast)
+    # 45 degrees in 0.1 s is 450 deg/s: the second frame of each batch is
+    # too fast (and inside its swing and twist limits).
+    rot = frames([INSIDE], [jlserver.swing_twist_quat(0, 45)])
+    statuses = []
+    for i in range(3):
+        b = batch(i, "fast", rot)
+        b.subject = f"s{i}"
+        b.frame_time_us.extend([0, 100000])
+        statuses.append(status_bytes(s.constraints().Evaluate(b, timeout=10)))
+    st = np.concatenate(statuses)
+    too_fast = int(np.count_nonzero(st & 16))
+    assert too_fast == 3, st
+    m = scrape(s)
+    assert sample(m, "jointlimits_rotations_outside_total", limit_set="fast",
+                  kind="speed") == too_fast
+    assert sample(m, "jointlimits_rotations_outside_total", limit_set="fast",
+                  kind="swing") == 0
