@@ -15,7 +15,7 @@ import pytest
 import jointlimits
 from jointlimits import JointLimitsError, Tls
 
-import vector_rules
+import test_vectors as tv
 from conftest import Server
 
 SOURCE = Path(os.environ.get("JOINTLIMITS_SOURCE_DIR",
@@ -168,21 +168,16 @@ def test_a_token_removed_by_a_reload_is_refused(mtls_server, pki, tokens):
 
 
 def test_conformance_vectors_over_mtls_with_a_token(mtls_server, pki):
-    files = vector_rules.vector_files()
-    assert len(files) >= 20
+    """Every vector through a mutual-TLS channel with a token, judged by the
+    one checker exactly as test_vectors.py judges the plaintext runs."""
+    assert len(tv.FILES) >= 20
     with jointlimits.Client(mtls_server.addr, timeout=30, tls=mtls(pki),
                             token=ADMIN) as c:
-        for path in files:
-            v = vector_rules.load(path)
+        for path in tv.FILES:
+            v = tv.vector_check.load_vector(path)
+            v.name = path.stem
             c.put(v.limit_set)
-            projection = {"PROJECTION_RADIAL": jointlimits.Projection.RADIAL,
-                          "PROJECTION_NEAREST": jointlimits.Projection.NEAREST
-                          }[v.projection]
             r = c.evaluate(v.limit_set["name"], v.rotations, clamp=v.clamp,
-                           projection=projection,
+                           projection=tv._projection(v.projection),
                            report_excess=v.report_excess)
-            again = (c.evaluate(v.limit_set["name"], r.rotations,
-                                projection=projection, report_excess=True)
-                     if v.clamp else None)
-            fails = vector_rules.compare(v, r, again)
-            assert not fails, f"{v.name}: " + "\n".join(fails[:10])
+            tv._judge(v, tv._got(c, v, r, "evaluate over mTLS"))
