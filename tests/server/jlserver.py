@@ -42,6 +42,9 @@ GRPC_PYTHON_PLUGIN = (os.environ.get("JOINTLIMITS_GRPC_PYTHON_PLUGIN")
                       or shutil.which("grpc_python_plugin")
                       or "/usr/bin/grpc_python_plugin")
 EXAMPLES_DIR = SOURCE_DIR / "examples"
+# Bounds on how long something may take are multiplied by this
+# (scripts/sanitizers.sh sets it: sanitized servers are slower).
+TIMEOUT_SCALE = float(os.environ.get("JOINTLIMITS_TEST_TIMEOUT_SCALE", "1"))
 
 
 def _generate_stubs():

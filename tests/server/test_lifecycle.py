@@ -81,7 +81,10 @@ def test_reflection(server):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_signal_drains_streams_and_exits_zero(server, sig):
+def test_signal_drains_streams_and_exits_zero(make_server, sig):
+    # A shutdown timeout far beyond the bound below: the drain finishes the
+    # batches in flight without waiting for it, however loaded the machine.
+    server = make_server(args=["--shutdown-timeout-s", "60"])
     put(server, jlserver.simple_set("d"))
     stream = OpenStream(server)
     for i in range(10):
@@ -103,7 +106,7 @@ def test_signal_drains_streams_and_exits_zero(server, sig):
     assert code in (grpc.StatusCode.OK, grpc.StatusCode.UNAVAILABLE), code
     if code == grpc.StatusCode.UNAVAILABLE and len(seqs) < 400:
         assert "shutting down" in details or details
-    assert elapsed < 5, elapsed
+    assert elapsed < 30, elapsed
     assert "draining" in server.log() and "stopped" in server.log()
 
 
@@ -124,10 +127,11 @@ def test_health_goes_not_serving_on_drain(make_server):
         pass
     assert NOT_SERVING in statuses, statuses
     assert server.proc.wait(15) == 0
-    assert time.monotonic() - started < 4
+    assert time.monotonic() - started < 1 + 3 * jlserver.TIMEOUT_SCALE
 
 
-def test_idle_stream_does_not_hold_up_shutdown(server):
+def test_idle_stream_does_not_hold_up_shutdown(make_server):
+    server = make_server(args=["--shutdown-timeout-s", "60"])
     put(server, jlserver.simple_set("idle"))
     stream = OpenStream(server)
     stream.send(batch(1, "idle", [[IDENTITY]]))
@@ -138,8 +142,8 @@ def test_idle_stream_does_not_hold_up_shutdown(server):
     assert rest == []
     assert code == grpc.StatusCode.UNAVAILABLE
     assert "shutting down" in details
-    assert server.proc.wait(15) == 0
-    assert time.monotonic() - started < 3
+    assert server.proc.wait(30) == 0
+    assert time.monotonic() - started < 30  # not the 60 s timeout
 
 
 def test_stuck_client_is_cut_off_within_the_shutdown_timeout(make_server):
@@ -154,7 +158,7 @@ def test_stuck_client_is_cut_off_within_the_shutdown_timeout(make_server):
     started = time.monotonic()
     s.proc.send_signal(signal.SIGTERM)
     assert s.proc.wait(15) == 0
-    assert time.monotonic() - started < 4
+    assert time.monotonic() - started < 1 + 3 * jlserver.TIMEOUT_SCALE
     stream.close()
 
 
@@ -257,6 +261,13 @@ def test_simd_cap_is_honoured_and_logged(make_server, args, env, cap):
                                        report_excess=True), timeout=10)
     assert list(r.status) == [1, 0]
     assert r.swing_excess_deg[0] == pytest.approx(10, abs=1e-4)
+
+
+def test_simd_cap_of_the_run_reaches_the_servers(server):
+    """A run capped by JOINTLIMITS_SIMD (make test-simd) runs its servers
+    capped: the one every test starts logs the run's cap."""
+    target, cap, best = simd_line(server)
+    assert cap == os.environ.get("JOINTLIMITS_SIMD", "best").lower()
 
 
 @pytest.mark.parametrize("args, env, bad", [

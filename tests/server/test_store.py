@@ -158,12 +158,12 @@ def test_sigkill_during_concurrent_puts_loses_nothing_acknowledged(
                 jlserver.ellipse_joint("other", 40, 20)])
             try:
                 r = stub.PutLimitSet(pb.PutLimitSetRequest(limit_set=own),
-                                     timeout=5)
+                                     timeout=30)
                 acked[w].append((counter, r.version))
                 r = stub.PutLimitSet(
                     pb.PutLimitSetRequest(limit_set=jlserver.limit_set(
                         "shared", [jlserver.free_joint(f"w{w}n{counter}")])),
-                    timeout=5)
+                    timeout=30)
                 shared_acked.append(r.version)
             except grpc.RpcError as e:
                 if e.code() not in (grpc.StatusCode.UNAVAILABLE,
@@ -175,7 +175,13 @@ def test_sigkill_during_concurrent_puts_loses_nothing_acknowledged(
     threads = [threading.Thread(target=work, args=(w,)) for w in range(workers)]
     for t in threads:
         t.start()
-    time.sleep(1.5)
+    # The kill comes once every worker has had 6 puts acknowledged (however
+    # slow this machine's fsync is today), and at least 1.5 s in.
+    started = time.monotonic()
+    while (time.monotonic() - started < 1.5 or
+           not all(len(a) > 5 for a in acked)) and not errors:
+        assert time.monotonic() - started < 60, [len(a) for a in acked]
+        time.sleep(0.05)
     s.proc.send_signal(signal.SIGKILL)
     s.proc.wait()
     stop.set()
