@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test lint test-scalar bench bench-service bench-clients bench-report bench-icount format clean image test-image test-manifests \
+.PHONY: all deps configure build run test test-simd lint test-scalar bench bench-service bench-clients bench-report bench-icount format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -27,6 +27,13 @@ run: build
 ## Every test: the core's GoogleTest suite, the server's gRPC integration tests.
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+## The whole suite again under each SIMD cap of SIMD_CAPS (default avx2 and
+## scalar; scripts/test-simd.sh): servers, clients and the core capped by
+## JOINTLIMITS_SIMD, numpy and OpenBLAS as on such a machine.
+SIMD_CAPS ?= avx2 scalar
+test-simd: build
+	@BUILD=$(BUILD) JOBS=$(JOBS) scripts/test-simd.sh $(SIMD_CAPS)
 
 ## The core's benchmark (figures, not a test).
 bench: build
