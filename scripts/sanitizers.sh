@@ -31,8 +31,21 @@ timings=()
 
 log() { printf '\n=== %s: %s\n' "$(date +%T)" "$*"; }
 
-phase_time() {  # name start
-  timings+=("$(printf '%-28s %4ds' "$1" $(( $(date +%s) - $2 )))")
+# CPU seconds (user + sys) of this script's finished children so far, in
+# $cpu (`times` must run in this shell, not in a $(...)).
+times_file=$(mktemp)
+cpu_now() {
+  times >"$times_file"
+  cpu=$(awk 'NR == 2 { s = 0; for (i = 1; i <= NF; i++) { split($i, p, "m"); s += p[1] * 60 + p[2] }
+                       printf "%d", s }' "$times_file")
+}
+cpu=0
+cpu_mark=0
+
+phase_time() {  # name start: wall time since start, CPU since the last call
+  cpu_now
+  timings+=("$(printf '%-28s %4ds  CPU %5ds' "$1" $(( $(date +%s) - $2 )) $((cpu - cpu_mark)))")
+  cpu_mark=$cpu
 }
 
 # Prints the reports in $1 (if any) and records a failure.
@@ -149,6 +162,7 @@ for phase in "${PHASES[@]}"; do
     *) echo "unknown phase: $phase (asan, tsan)" >&2; exit 2 ;;
   esac
 done
+cpu_mark=0
 phase_time total "$start"
 
 log "summary"
