@@ -306,6 +306,13 @@ def test_replace_and_delete_under_16_streams(tmp_path):
         for t in threads:
             t.start()
         time.sleep(seconds)
+        # On a slow or loaded machine, on until the race has really been run
+        # (the counts asserted below), not a fixed time.
+        relsupport.wait_until(
+            lambda: (min(len(r.results) for r in runs[:STREAMS]) >= 20 and
+                     min(len(r.results) for r in runs[STREAMS:]) >= 1 and
+                     len(writers.acked["swap"]) >= 5 and writers.deletes > 0),
+            timeout=60 * relsupport.TIMEOUT_SCALE, interval=0.1)
         stop.set()
         for t in threads:
             t.join(120)
