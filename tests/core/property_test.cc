@@ -136,9 +136,12 @@ TEST_P(PropertyTest, AClampedPartRechecksInside) {
         const uint8_t was = once.status[e] & kStatusOutside;
         if (!was || (once.status[e] & kStatusInvalidInput)) continue;
         const JointLimitSpec& j = spec.joints[e % J];
-        if (ref::Evaluate(j, ToDouble(&in[4 * e]), p).psi_deg >=
-            180.0 - kHalfTurnBandDeg)
-          continue;
+        // The swing angle psi of the input, as the reference computes it
+        // (its whole Evaluate, NEAREST's boundary search included, is not
+        // needed here).
+        const ref::Quat q_c = ref::ConstraintRotation(
+            j, ref::Normalized(ref::FromXyzw(ToDouble(&in[4 * e]))));
+        if (ref::Decompose(q_c).psi_deg >= 180.0 - kHalfTurnBandDeg) continue;
         ++clamped;
         if ((again.status[e] & was) && ++failures <= 3) {
           const ref::Result r =
@@ -268,8 +271,8 @@ TEST_P(PropertyTest, NegatedInputGivesTheSameVerdictAndRotation) {
 }
 
 /// The random cases with every rotation scaled by 10^U(-46, 38.5) and one in
-/// eight given a NaN, +-Inf, FLT_MAX, denormal or zero component, with the
-/// reference's answers (built once).
+/// eight given a NaN, +-Inf, FLT_MAX, denormal or zero component (built
+/// once; the reference's answers on first use).
 const std::vector<RandomCase>& GarbageCases() {
   static const std::vector<RandomCase>* cases = [] {
     auto* v = new std::vector<RandomCase>(RandomCases());
@@ -283,16 +286,13 @@ const std::vector<RandomCase>& GarbageCases() {
                               0.0f,
                               -0.0f};
     for (RandomCase& c : *v) {
-      const size_t joints = c.spec.joints.size();
       for (size_t e = 0; e < c.in.size() / 4; ++e) {
         float* q = &c.in[4 * e];
         const double scale = std::pow(10.0, exponent(rng));
         for (int i = 0; i < 4; ++i) q[i] = static_cast<float>(q[i] * scale);
         if (rng() % 8 == 0) q[rng() % 4] = kSpecial[rng() % 7];
-        const JointLimitSpec& j = c.spec.joints[e % joints];
-        c.radial[e] = ref::Evaluate(j, ToDouble(q), Projection::kRadial);
-        c.nearest[e] = ref::Evaluate(j, ToDouble(q), Projection::kNearest);
       }
+      c.Forget();
     }
     return v;
   }();
@@ -345,7 +345,8 @@ TEST_P(PropertyTest, NearestMovesTheSwingNoFartherThanRadial) {
       const JointLimitSpec& j = c.spec.joints[e % joints];
       if (!(radial.status[e] & nearest.status[e] & kStatusSwingOutside))
         continue;
-      if (NearHalfTurn(j, c.radial[e]) || NearHalfTurn(j, c.nearest[e]))
+      if (NearHalfTurn(j, c.For(Projection::kRadial)[e]) ||
+          NearHalfTurn(j, c.For(Projection::kNearest)[e]))
         continue;
       const ref::Vec3 a = SwingDirection(j, &c.in[4 * e]);
       const double d_radial =

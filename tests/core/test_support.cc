@@ -297,11 +297,22 @@ BatchResult RunBatch(const CompiledLimitSet& set, const std::vector<float>& in,
   return r;
 }
 
+const std::vector<ref::Result>& RandomCase::For(Projection p) const {
+  std::vector<ref::Result>& out = p == Projection::kRadial ? radial_ : nearest_;
+  if (out.empty()) {
+    const size_t joints = spec.joints.size();
+    for (size_t e = 0; e < in.size() / 4; ++e) {
+      out.push_back(
+          ref::Evaluate(spec.joints[e % joints], ToDouble(&in[4 * e]), p));
+    }
+  }
+  return out;
+}
+
 const std::vector<RandomCase>& RandomCases() {
   static const std::vector<RandomCase>* cases = [] {
     auto* v = new std::vector<RandomCase>();
-    // A random set of `joints` joints, `frames` frames for it, and the
-    // reference's answers.
+    // A random set of `joints` joints and `frames` frames for it.
     const auto add = [&](std::mt19937_64& rng, int joints, size_t frames) {
       RandomCase c;
       c.frames = frames;
@@ -309,12 +320,6 @@ const std::vector<RandomCase>& RandomCases() {
       c.set = CompileOrDie(c.spec);
       if (c.set == nullptr) return;
       c.in = RandomBatch(rng, c.spec, c.frames);
-      for (size_t e = 0; e < c.frames * joints; ++e) {
-        const JointLimitSpec& j = c.spec.joints[e % joints];
-        const std::array<double, 4> q = ToDouble(&c.in[4 * e]);
-        c.radial.push_back(ref::Evaluate(j, q, Projection::kRadial));
-        c.nearest.push_back(ref::Evaluate(j, q, Projection::kNearest));
-      }
       v->push_back(std::move(c));
     };
     std::mt19937_64 rng(20240611);

@@ -132,11 +132,14 @@ struct RandomCase {
   std::shared_ptr<const CompiledLimitSet> set;
   size_t frames = 0;
   std::vector<float> in;
-  std::vector<ref::Result> radial;
-  std::vector<ref::Result> nearest;
-  const std::vector<ref::Result>& For(Projection p) const {
-    return p == Projection::kRadial ? radial : nearest;
-  }
+  /// The reference's answers for `in` under `p`, computed on first use (the
+  /// NEAREST ones cost most of a test's time; not every test needs them).
+  /// After a change of `in`, Forget() them.
+  const std::vector<ref::Result>& For(Projection p) const;
+  void Forget() { radial_.clear(), nearest_.clear(); }
+
+ private:
+  mutable std::vector<ref::Result> radial_, nearest_;
 };
 
 /// The seeded random cases shared by every fast path (built once): sets of
