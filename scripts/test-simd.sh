@@ -3,8 +3,9 @@
 # each cap, ctest in the release build with
 #   JOINTLIMITS_SIMD=CAP         the core, so every server, client and CLI the
 #                                tests start evaluates with the best target
-#                                up to CAP (the core's own GoogleTests then
-#                                list only the targets up to it);
+#                                up to CAP (the core's own GoogleTests, one
+#                                per compiled target on every machine, skip
+#                                those above it, and say so);
 #   NPY_DISABLE_CPU_FEATURES     numpy's dispatched kernels above it off, and
 #   OPENBLAS_CORETYPE            OpenBLAS's kernels of such a machine, so the
 #                                Python side (the numpy reference that

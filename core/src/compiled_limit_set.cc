@@ -196,6 +196,15 @@ std::vector<int64_t> AvailableSimdTargets() {
   return out;
 }
 
+std::vector<int64_t> CompiledSimdTargets() {
+  std::vector<int64_t> out;
+  // The best target has the lowest bit on x86.
+  for (int64_t targets = HWY_TARGETS; targets != 0; targets &= targets - 1) {
+    out.push_back(targets & -targets);
+  }
+  return out;
+}
+
 const char* SimdTargetName(int64_t target) { return hwy::TargetName(target); }
 
 const char* ActiveSimdTarget() {

@@ -51,7 +51,7 @@ struct Answer {
   Q clamped{};
 };
 
-class EdgeCaseTest : public ::testing::TestWithParam<FastPath> {
+class EdgeCaseTest : public FastPathFixture {
  protected:
   /// Evaluates `qs` against `joint`, once as a one-joint set (one frame per
   /// rotation) and once as joint 2 of a five-joint set, checks every answer

@@ -12,7 +12,7 @@
 namespace jointlimits::testing {
 namespace {
 
-class FastPathTest : public ::testing::TestWithParam<FastPath> {};
+class FastPathTest : public FastPathFixture {};
 
 /// The kind of a MatchesReference failure: the words after "problem: " up to
 /// the first number, with the projection.

@@ -13,7 +13,7 @@
 namespace jointlimits::testing {
 namespace {
 
-class PropertyTest : public ::testing::TestWithParam<FastPath> {};
+class PropertyTest : public FastPathFixture {};
 
 constexpr Projection kProjections[] = {Projection::kRadial,
                                        Projection::kNearest};

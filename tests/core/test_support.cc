@@ -70,11 +70,18 @@ std::string DescribeKernel(const KernelAnswer& k) {
 
 std::vector<FastPath> AllFastPaths() {
   std::vector<FastPath> paths;
-  for (int64_t t : AvailableSimdTargets()) {
+  for (int64_t t : CompiledSimdTargets()) {
     paths.push_back({SimdTargetName(t), false, t});
   }
   paths.push_back({"Scalar", true, 0});
   return paths;
+}
+
+bool Available(const FastPath& path) {
+  if (path.scalar) return true;
+  const std::vector<int64_t> available = AvailableSimdTargets();
+  return std::find(available.begin(), available.end(), path.target) !=
+         available.end();
 }
 
 void PrintTo(const FastPath& path, std::ostream* os) { *os << path.name; }

@@ -55,8 +55,23 @@ struct FastPath {
   int64_t target = 0;
 };
 
-/// Every SIMD target of AvailableSimdTargets(), then the scalar mode.
+/// Every SIMD target compiled in (CompiledSimdTargets(): the same names on
+/// every machine and under every JOINTLIMITS_SIMD cap), then the scalar mode.
 std::vector<FastPath> AllFastPaths();
+/// Whether this CPU (and the cap) lets `path` run: the scalar mode always.
+bool Available(const FastPath& path);
+
+/// The fixture of the tests run on every fast path: a target this machine
+/// cannot run (or the cap excludes) is skipped, and says so.
+class FastPathFixture : public ::testing::TestWithParam<FastPath> {
+ protected:
+  void SetUp() override {
+    if (!Available(GetParam())) {
+      GTEST_SKIP() << GetParam().name
+                   << " is not available here (CPU or JOINTLIMITS_SIMD cap)";
+    }
+  }
+};
 /// gtest prints the path by name.
 void PrintTo(const FastPath& path, std::ostream* os);
 std::string FastPathTestName(const ::testing::TestParamInfo<FastPath>& info);

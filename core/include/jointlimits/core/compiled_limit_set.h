@@ -89,6 +89,10 @@ const char* ActiveSimdTarget();
 /// Every instruction set compiled into this binary and supported by this CPU,
 /// as Highway target bits, best first; for tests that run each path.
 std::vector<int64_t> AvailableSimdTargets();
+/// Every instruction set compiled into this binary, whether this CPU has it
+/// (and the cap allows it) or not, best first: the same list on every
+/// machine, for tests whose names must not depend on it.
+std::vector<int64_t> CompiledSimdTargets();
 /// Restricts Evaluate to one target from AvailableSimdTargets() (0: undo).
 void ForceSimdTarget(int64_t target);
 const char* SimdTargetName(int64_t target);
