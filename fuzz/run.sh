@@ -15,7 +15,8 @@ seed=${FUZZ_SEED:-1}
 targets=(limit_set_json_fuzzer limit_set_proto_fuzzer evaluate_fuzzer differential_fuzzer)
 # Executions per target: about a minute each on one free core of the CI
 # machine (2026-12-12: json ~10k/s, proto ~100k/s, evaluate ~5k/s,
-# differential ~80/s), so the four take ~5 minutes, at most 4 x FUZZ_SECONDS.
+# differential ~80/s), so the four take ~5 CPU minutes, at most 4 x
+# FUZZ_SECONDS, two at a time (JOBS).
 declare -A runs=([limit_set_json_fuzzer]=500000 [limit_set_proto_fuzzer]=3000000
                  [evaluate_fuzzer]=300000 [differential_fuzzer]=5000)
 summary=()
@@ -29,20 +30,19 @@ summary+=("$(printf '%-24s %5ds' build $((SECONDS - t0)))")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 artifacts=build/fuzz/artifacts
-status=0
-for name in "${targets[@]}"; do
-  t0=$SECONDS
-  corpus="fuzz/corpus/${name}"
+# One target: replays its committed corpus (regressions), then fuzzes into a
+# scratch copy. Its messages go to $work/NAME.out, its summary line to
+# $work/NAME.summary, and $work/NAME.failed exists when it failed.
+fuzz_one() {  # name
+  local name=$1 t0=$SECONDS corpus="fuzz/corpus/$1" extra=() files result execs cov took
   mkdir -p "$work/$name" "$artifacts/$name"
-  extra=()
   [[ -f "fuzz/dict/${name}.dict" ]] && extra+=("-dict=fuzz/dict/${name}.dict")
-  # Replay the committed corpus (regressions), then fuzz into a scratch copy.
   files=$(find "$corpus" -type f | wc -l)
   if ! build/fuzz/fuzz/$name -runs=0 "$corpus" >"$work/$name.replay.log" 2>&1; then
     echo "fuzz: $name: a committed corpus file fails:"; tail -30 "$work/$name.replay.log"
-    status=1
-    summary+=("$(printf '%-24s %5ds  FAILED: corpus replay' "$name" $((SECONDS - t0)))")
-    continue
+    touch "$work/$name.failed"
+    printf '%-24s %5ds  FAILED: corpus replay\n' "$name" $((SECONDS - t0)) >"$work/$name.summary"
+    return
   fi
   result=clean
   if ! build/fuzz/fuzz/$name -seed="$seed" -runs="${FUZZ_RUNS:-${runs[$name]}}" \
@@ -52,7 +52,7 @@ for name in "${targets[@]}"; do
     echo "fuzz: $name found a failure:"; tail -60 "$work/$name.log"
     cp "$work/$name.log" "$artifacts/$name/last-run.log"
     ls -l "$artifacts/$name"/{crash,leak,timeout,oom,slow-unit}-* 2>/dev/null || true
-    status=1
+    touch "$work/$name.failed"
     result=FAILED
   fi
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$work/$name.log" |
@@ -61,8 +61,28 @@ for name in "${targets[@]}"; do
   cov=$(grep -Eo 'cov: [0-9]+' "$work/$name.log" | tail -1 | awk '{print $2}' || true)
   took=$((SECONDS - t0))
   echo "fuzz: $name: ${execs:-?} executions in ${took}s (seed $seed, corpus of $files replayed, coverage ${cov:-?}): $result"
-  summary+=("$(printf '%-24s %5ds  %s executions, seed %s, %s corpus files, cov %s: %s' \
-    "$name" "$took" "${execs:-?}" "$seed" "$files" "${cov:-?}" "$result")")
+  printf '%-24s %5ds  %s executions, seed %s, %s corpus files, cov %s: %s\n' \
+    "$name" "$took" "${execs:-?}" "$seed" "$files" "${cov:-?}" "$result" >"$work/$name.summary"
+}
+
+# Each fuzzer runs on one core: JOBS (2) of them at once. Their runs are
+# fixed numbers of executions from a fixed seed, so running side by side
+# changes no result (only the time cap, on a loaded machine, as before).
+status=0
+for name in "${targets[@]}"; do
+  while (($(jobs -rp | wc -l) >= ${JOBS:-2})); do wait -n || true; done
+  fuzz_one "$name" >"$work/$name.out" 2>&1 &
+done
+wait
+for name in "${targets[@]}"; do
+  cat "$work/$name.out"
+  if [[ -f "$work/$name.summary" ]]; then
+    summary+=("$(cat "$work/$name.summary")")
+  else
+    summary+=("$(printf '%-24s        FAILED: the run stopped early' "$name")")
+    status=1
+  fi
+  if [[ -e "$work/$name.failed" ]]; then status=1; fi
 done
 summary+=("$(printf '%-24s %5ds' total $((SECONDS - start)))")
 printf '\nfuzz: summary\n'
