@@ -6,7 +6,7 @@ JOBS   ?= 2
 LISTEN ?= 127.0.0.1:50051
 DATA   ?= var/jointlimits
 
-.PHONY: all deps configure build run test test-simd lint test-scalar bench bench-service bench-clients bench-report bench-icount format clean image test-image test-manifests \
+.PHONY: all deps configure build run test test-simd lint test-scalar bench bench-service bench-clients bench-report bench-icount bench-import format clean image test-image test-manifests \
         test-sanitizers fuzz
 
 all: build
@@ -38,6 +38,11 @@ test-simd: build
 ## The core's benchmark (figures, not a test).
 bench: build
 	$(BUILD)/bench/jointlimits-bench
+
+## The BVH import: a synthetic 10,000-frame clip of 100 joints and the clips
+## in data/mocap/, against reading the file and parsing its numbers.
+bench-import: build
+	$(BUILD)/bench/jointlimits-bench-import data/mocap/*.bvh
 
 ## The service against the null (echo) server, side by side, on the issue's
 ## scenarios (figures, not a test), the real server with its metrics off and

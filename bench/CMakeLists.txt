@@ -18,3 +18,10 @@ target_link_libraries(jointlimits-kernel-icount PRIVATE jointlimits_core)
 # `make bench-clients`).
 add_executable(jointlimits-client-fps clients/client_fps.cc)
 target_link_libraries(jointlimits-client-fps PRIVATE jointlimits_client CLI11::CLI11)
+
+# jointlimits-bench-import: the BVH reader on a synthetic 10,000-frame clip of
+# 100 joints (and any clips given), against reading the file and parsing its
+# numbers in the same run (make bench-import).
+add_executable(jointlimits-bench-import motion_import_bench.cc)
+target_link_libraries(jointlimits-bench-import PRIVATE jointlimits_motion
+                                                       absl::strings absl::str_format)
