@@ -3,7 +3,8 @@
 # dir with pip, then runs its pytest suite against a real server.
 #   python_client_test.sh PYTHON3 SOURCE_DIR WORK_DIR SERVER_BIN
 # The venv sees Debian's site packages (grpcio, protobuf, numpy, pytest,
-# setuptools, wheel: scripts/install-deps.sh), so pip needs no network: it
+# matplotlib for the plot extra, setuptools, wheel: scripts/install-deps.sh),
+# so pip needs no network: it
 # installs with --no-index --no-build-isolation and fails if a dependency in
 # pyproject.toml is not met. pip builds in the source tree, so it installs
 # from a copy of client/python in WORK_DIR (the same files), which keeps the
@@ -18,7 +19,7 @@ rm -rf "$work/pkg/build" "$work/pkg"/src/*.egg-info
 
 "$python3" -m venv --system-site-packages "$work/venv"
 py=$work/venv/bin/python
-"$py" -m pip install --quiet --no-index --no-build-isolation "$work/pkg"
+"$py" -m pip install --quiet --no-index --no-build-isolation "$work/pkg[plot]"
 
 # The tests must import the installed package, not a source tree.
 where=$(cd "$work" && "$py" -c 'import jointlimits, os; print(os.path.dirname(jointlimits.__file__))')
