@@ -2,8 +2,8 @@
 
 Generates the Python stubs (protoc + grpc_python_plugin) into a temporary
 directory at import time, starts real server processes on free loopback
-ports, builds limit sets and batches, and holds a small double-precision
-reference of the core's swing-twist conventions for spot checks.
+ports, and builds limit sets and batches. The spot checks' math is the numpy
+reference's (tests/reference/jlref.py, put on sys.path here).
 
 Environment (set by ctest, see CMakeLists.txt):
   JOINTLIMITS_SERVER_BIN           path of jointlimits-server (required)
@@ -13,7 +13,6 @@ Environment (set by ctest, see CMakeLists.txt):
 """
 
 import atexit
-import math
 import os
 import re
 import shutil
@@ -26,6 +25,8 @@ import time
 import urllib.request
 from pathlib import Path
 
+HERE = Path(__file__).resolve().parent
+
 # A Python channel with no call in progress reads its socket only on the
 # backup poller (every 5 s by default), so it would acknowledge a draining
 # server's GOAWAY ping late and hold up the server's shutdown. Poll often.
@@ -34,7 +35,9 @@ os.environ.setdefault("GRPC_CLIENT_CHANNEL_BACKUP_POLL_INTERVAL_MS", "50")
 import grpc  # noqa: E402
 import numpy as np  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "reference"))
+import jlref  # noqa: E402
+
 SOURCE_DIR = Path(os.environ.get("JOINTLIMITS_SOURCE_DIR", HERE.parents[1]))
 SERVER_BIN = os.environ.get("JOINTLIMITS_SERVER_BIN", "")
 PROTOC = os.environ.get("JOINTLIMITS_PROTOC") or shutil.which("protoc") or "protoc"
@@ -52,8 +55,16 @@ def _generate_stubs():
     atexit.register(shutil.rmtree, out, True)
     proto_root = SOURCE_DIR / "proto"
     test_root = HERE / "protos"
+    # The one health.proto (the server's, proto/grpc/health/v1/) compiled as
+    # testing_protos/health.proto: generated as grpc/health/v1/health_pb2.py
+    # it would shadow grpcio's own `grpc` package. The wire names come from
+    # its package line, not from the file's path.
+    health_root = out / "health-src"
+    (health_root / "testing_protos").mkdir(parents=True)
+    shutil.copyfile(proto_root / "grpc" / "health" / "v1" / "health.proto",
+                    health_root / "testing_protos" / "health.proto")
     cmd = [
-        PROTOC, f"-I{proto_root}", f"-I{test_root}",
+        PROTOC, f"-I{proto_root}", f"-I{test_root}", f"-I{health_root}",
         f"--python_out={out}", f"--grpc_out={out}",
         f"--plugin=protoc-gen-grpc={GRPC_PYTHON_PLUGIN}",
         "jointlimits/v1/jointlimits.proto",
@@ -447,84 +458,18 @@ def status_bytes(result):
     return np.frombuffer(result.status, dtype=np.uint8)
 
 
-# -- a plain double-precision reference of the conventions (issue 2) ----------
+# -- rotations, with the numpy reference (tests/reference/jlref.py) -----------
 
-IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
-
-
-def qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([
-        aw * bx + bw * ax + ay * bz - az * by,
-        aw * by + bw * ay + az * bx - ax * bz,
-        aw * bz + bw * az + ax * by - ay * bx,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
-
-
-def qconj(q):
-    return np.array([-q[0], -q[1], -q[2], q[3]])
-
-
-def axis_angle(axis, deg):
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    h = math.radians(deg) / 2
-    return np.array([*(axis * math.sin(h)), math.cos(h)])
+IDENTITY = jlref.IDENTITY
 
 
 def swing_twist_quat(alpha_deg, psi_deg, twist_deg=0.0):
     """q_c = swing * twist: +z swung by psi toward azimuth alpha, after a
-    twist about +z."""
-    a = math.radians(alpha_deg)
-    swing = axis_angle([-math.sin(a), math.cos(a), 0.0], psi_deg)
-    return qmul(swing, axis_angle([0, 0, 1], twist_deg))
+    twist about +z (the reference's swing_to and twist_about_z)."""
+    return jlref.qmul(jlref.swing_to(psi_deg, alpha_deg),
+                      jlref.twist_about_z(twist_deg))
 
 
-def decompose(q):
-    """(psi, alpha, t) in degrees of a quaternion in the constraint frame."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    n = math.hypot(q[2], q[3])
-    twist = np.array([0, 0, q[2] / n, q[3] / n]) if n > 1e-12 else IDENTITY
-    swing = qmul(q, qconj(twist))
-    x, y, z, w = swing
-    ax, ay = 2 * (x * z + w * y), 2 * (y * z - w * x)
-    az = 1 - 2 * (x * x + y * y)
-    psi = math.degrees(math.acos(max(-1.0, min(1.0, az))))
-    alpha = math.degrees(math.atan2(ay, ax))
-    t = math.degrees(2 * math.atan2(twist[2], twist[3]))
-    if t <= -180:
-        t += 360
-    return psi, alpha, t
-
-
-def polygon_f(vertices, alpha_deg):
-    """f(alpha) of a star-shaped polygon [(polar, azimuth), ...]."""
-    def vec(polar, az):
-        p, a = math.radians(polar), math.radians(az)
-        return np.array([math.sin(p) * math.cos(a), math.sin(p) * math.sin(a),
-                         math.cos(p)])
-    n = len(vertices)
-    for i in range(n):
-        a0 = vertices[i][1]
-        a1 = vertices[(i + 1) % n][1]
-        gap = (a1 - a0) % 360
-        d = (alpha_deg - a0) % 360
-        if d <= gap:
-            nrm = np.cross(vec(*vertices[i]), vec(*vertices[(i + 1) % n]))
-            a = math.radians(alpha_deg)
-            m_dot_n = math.cos(a) * nrm[0] + math.sin(a) * nrm[1]
-            if nrm[2] > 0:
-                psi = math.atan2(nrm[2], -m_dot_n)
-            else:
-                psi = math.atan2(-nrm[2], m_dot_n)
-            return math.degrees(psi)
-    raise ValueError("azimuth not covered")
-
-
-def joint_vertices(joint):
-    return [(v.polar_deg, v.azimuth_deg) for v in joint.polygon.vertices]
+def ref_joint(joint):
+    """A JointLimit message as the reference's Joint (for boundary_polar)."""
+    return jlref.Joint.from_json(json_format.MessageToDict(joint))

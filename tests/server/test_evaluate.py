@@ -1,5 +1,5 @@
 """Constraints.Evaluate: verdicts, excess and clamping against the example
-set and simple sets, checked with a plain double-precision reference, and
+set and simple sets, checked with the numpy reference (jlref), and
 every error."""
 
 import math
@@ -8,6 +8,7 @@ import grpc
 import numpy as np
 import pytest
 
+import jlref
 import jlserver
 from jlserver import (IDENTITY, INVALID_INPUT, RENORMALIZED, SWING_OUTSIDE,
                       TWIST_OUTSIDE, batch, pb, put, rpc_code, status_bytes,
@@ -62,7 +63,7 @@ def test_elbow_swing_of_170_degrees_is_outside(server, skeleton, elbow):
     assert r.violating_frames == 1
 
     # Excess: psi - f(alpha) of the elbow's polygon at alpha = 90.
-    f = jlserver.polygon_f(jlserver.joint_vertices(skeleton.joints[k]), 90)
+    f = jlref.boundary_polar(jlserver.ref_joint(skeleton.joints[k]), 90)
     excess = np.array(r.swing_excess_deg).reshape(2, -1)
     assert excess[1, k] == pytest.approx(170 - f, abs=1e-3)
     assert np.count_nonzero(excess) == 1
@@ -70,7 +71,8 @@ def test_elbow_swing_of_170_degrees_is_outside(server, skeleton, elbow):
 
     # The clamped rotation is on the boundary, at the same azimuth.
     clamped = np.array(r.rotations, dtype=float).reshape(2, -1, 4)
-    psi, alpha, t = jlserver.decompose(clamped[1, k])
+    d = jlref.decompose(clamped[1, k])
+    psi, alpha, t = d.psi, d.alpha, d.t
     assert psi == pytest.approx(f, abs=1e-3)
     assert alpha == pytest.approx(90, abs=1e-3)
     assert t == pytest.approx(0, abs=1e-3)
@@ -91,7 +93,7 @@ def test_wrist_twist_outside(server, skeleton):
     assert status_bytes(r)[k] == TWIST_OUTSIDE
     assert r.twist_excess_deg[k] == pytest.approx(20, abs=1e-3)
     clamped = np.array(r.rotations, dtype=float).reshape(-1, 4)
-    assert jlserver.decompose(clamped[k])[2] == pytest.approx(10, abs=1e-3)
+    assert jlref.decompose(clamped[k]).t == pytest.approx(10, abs=1e-3)
 
 
 def test_twist_excess_is_measured_around_the_circle(server):
@@ -101,7 +103,7 @@ def test_twist_excess_is_measured_around_the_circle(server):
                                clamp=True, report_excess=True))
     assert status_bytes(r)[0] == TWIST_OUTSIDE
     assert r.twist_excess_deg[0] == pytest.approx(35, abs=1e-3)
-    t = jlserver.decompose(np.array(r.rotations, dtype=float))[2]
+    t = jlref.decompose(np.array(r.rotations, dtype=float)).t
     assert t == pytest.approx(-150, abs=1e-3)
 
 
@@ -125,7 +127,7 @@ def test_ellipse_boundary(server):
 
 
 def test_parent_and_child_frames(server):
-    p = jlserver.axis_angle([1, 0, 0], 90)
+    p = jlref.axis_angle([1, 0, 0], 90)
     put(server, jlserver.limit_set("framed", [
         jlserver.ellipse_joint("j", 30, 30, parent=p)]))
     # q = P gives q_c = P^-1 P = identity: inside. The identity is 90 out.
@@ -135,8 +137,8 @@ def test_parent_and_child_frames(server):
     assert r.swing_excess_deg[1] == pytest.approx(60, abs=1e-3)
     # A clamped q_c' comes back as P q_c'.
     clamped = np.array(r.rotations, dtype=float).reshape(2, 4)
-    q_c = jlserver.qmul(jlserver.qconj(p), clamped[1])
-    assert jlserver.decompose(q_c)[0] == pytest.approx(30, abs=1e-3)
+    q_c = jlref.qmul(jlref.qconj(p), clamped[1])
+    assert jlref.decompose(q_c).psi == pytest.approx(30, abs=1e-3)
 
 
 def test_renormalized_and_invalid_inputs(server):

@@ -11,7 +11,8 @@ import pytest
 from google.protobuf import json_format
 
 import jlserver
-from jlserver import axis_angle, pb, put, rpc_code, status_bytes
+from jlref import axis_angle
+from jlserver import pb, put, rpc_code, status_bytes
 
 TOO_FAST = 0x10
 INVALID = 0x08
