@@ -44,7 +44,7 @@ bench: build
 bench-import: build
 	$(BUILD)/bench/jointlimits-bench-import data/mocap/*.bvh
 
-## The service against the null (echo) server, side by side, on the issue's
+## The service against the null (echo) server, side by side, on the headline
 ## scenarios (figures, not a test), the real server with its metrics off and
 ## on (`real+metrics`, a free port) in the same run; bench-report regenerates
 ## bench/RESULTS.md.

@@ -17,7 +17,7 @@
 #      ratio table on stderr -> kernel_ratios.txt.
 #   2. jointlimits-load, spawning jointlimits-null-server and
 #      jointlimits-server (server on SERVER_CPU, generator on CLIENT_CPU),
-#      each scenario on both in turn (load.jsonl): the issue's scenarios
+#      each scenario on both in turn (load.jsonl): the headline scenarios
 #      (repeated, medians reported), a batch-size sweep, a small S/W/B grid
 #      for the best frames/s.
 #   3. perf record of the real server under two loads (perf_*.txt).
@@ -75,7 +75,7 @@ if [[ $MODE != render ]]; then
     echo "protobuf=$(dpkg-query -W -f='${Version}' libprotobuf32 2>/dev/null || echo unknown)"
     echo "compiler=$(c++ --version | head -1)"
     echo "commit=$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo none)$(git -C "$ROOT" diff --quiet HEAD -- server core 2>/dev/null || echo '+local changes')"
-    echo "server_bin=$SERVER"
+    echo "server_bin=${SERVER#"$ROOT"/}"  # relative to the checkout when in it
     echo "server_note=${SERVER_NOTE:-}"
     echo "loadavg_before=$(cut -d' ' -f1-3 /proc/loadavg)"
     echo "server_cpu=$SERVER_CPU"
@@ -104,7 +104,7 @@ if [[ $MODE != render ]]; then
       --json "${hist[@]}" --tag "$tag" --repeat "$rep" \
       --duration "$dur" --warmup "$WARM" --scenarios "$sc" >> "$DATA/load.jsonl"
   }
-  # The issue's scenarios: B = 1 and 64 at J = 30, check and clamp; W = 1 for latency.
+  # The headline scenarios: B = 1 and 64 at J = 30, check and clamp; W = 1 for latency.
   HEAD=""
   for c in 0 1; do
     HEAD+="S=1,W=32,B=1,J=30,clamp=$c;S=1,W=8,B=64,J=30,clamp=$c;"
@@ -224,9 +224,17 @@ EOF
           --data-file "$TMP/batch.json" --connections 1 -c "$c" \
           --duration "${DUR}s" --format json "$ADDR" > "$DATA/ghz_b${b}_c${c}.json" 2> /dev/null || true
         times > "$TMP/times"  # this subshell's, then its children's (ghz's) CPU
-        # Keep ghz's summary, not its per-call details (megabytes).
-        "$PY" -c 'import json,sys; d=json.load(open(sys.argv[1])); d.pop("details",None); json.dump(d,open(sys.argv[1],"w"))' \
-          "$DATA/ghz_b${b}_c${c}.json" 2> /dev/null || true
+        # Keep ghz's summary, not its per-call details (megabytes), and its
+        # paths relative to the checkout.
+        "$PY" -c 'import json, os, sys
+path, root = sys.argv[1:3]
+d = json.load(open(path))
+d.pop("details", None)
+o = d.get("options", {})
+rel = lambda p: os.path.relpath(p, root) if os.path.isabs(p) else p
+if "proto" in o: o["proto"] = rel(o["proto"])
+o["import-paths"] = [rel(p) for p in o.get("import-paths", [])]
+json.dump(d, open(path, "w"))' "$DATA/ghz_b${b}_c${c}.json" "$ROOT" 2> /dev/null || true
         sed -n 2p "$TMP/times" > "$DATA/ghz_b${b}_c${c}.cpu"
       )
       target_load ghz "$DUR" "M=unary,S=1,W=$c,B=$b,J=30,clamp=$clamp" >> "$DATA/load_ghz.jsonl"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer runs of issue 7, for CI (after `make test`) or by hand:
+# The sanitizer runs, for CI (after `make test`) or by hand:
 #
 #   1. AddressSanitizer + UndefinedBehaviorSanitizer: builds the `asan`
 #      preset (build/asan) and runs the whole ctest suite in it, but for

@@ -23,7 +23,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-# Targets of issue 6.
+# The kernel's and the service's targets.
 KERNEL_CLAMP_X_MEMCPY = 0.5
 KERNEL_CHECK_X_MEMCPY = 0.6
 KERNEL_X_PAPER = 20.0
@@ -32,9 +32,9 @@ SERVICE_B1 = 0.90
 SERVICE_B64 = 0.80
 SERVICE_P99_W1 = 1.25
 SERVICE_BEST_FRAMES = 1_000_000
-# The issue's figures for the null echo on "this machine".
-ISSUE_NULL_B1_BATCHES = 94_000
-ISSUE_NULL_B64_FRAMES = 1_800_000
+# The reference figures of the null echo the targets were set against.
+REFERENCE_NULL_B1_BATCHES = 94_000
+REFERENCE_NULL_B64_FRAMES = 1_800_000
 
 
 def read_jsonl(path):
@@ -287,7 +287,7 @@ class Report:
                "p99.9 µs null / real | server µs/batch null / real | "
                "server cores null / real | generator cores null / real | runs |")
         sep = "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
-        self.w("### The issue's scenarios")
+        self.w("### The headline scenarios")
         self.w()
         self.w(hdr)
         self.w(sep)
@@ -320,9 +320,9 @@ class Report:
                                      verdict(x <= SERVICE_P99_W1)))
         nb1 = best(self.get("headline", 1, 32, 1, False).get("null", []), "batches_per_s")
         nb64 = best(self.get("headline", 1, 8, 64, False).get("null", []), "frames_per_s")
-        self.w(f"The null echo here: {fmt(nb1)} single-frame batches/s at W = 32 (the issue quotes "
-               f"about {ISSUE_NULL_B1_BATCHES // 1000}k) and {fmt(nb64)} frames/s at B = 64 on one "
-               f"stream (the issue: about {ISSUE_NULL_B64_FRAMES / 1e6:.1f}M), check.")
+        self.w(f"The null echo here: {fmt(nb1)} single-frame batches/s at W = 32 (the targets' reference figure: "
+               f"about {REFERENCE_NULL_B1_BATCHES // 1000}k) and {fmt(nb64)} frames/s at B = 64 on one "
+               f"stream (reference: about {REFERENCE_NULL_B64_FRAMES / 1e6:.1f}M), check.")
         self.w()
 
         # Best frames/s.
@@ -691,7 +691,7 @@ class Report:
         self.w("    --repeat 4 --duration 3 --scenarios 'S=1,W=32,B=1,J=30,clamp=1;S=1,W=8,B=64,J=30,clamp=1'")
         self.w("```")
         self.w()
-        self.w("## Against the targets (issue 6)")
+        self.w("## Against the targets")
         self.w()
         self.w("| what | target | measured | |")
         self.w("|---|---|---|---|")

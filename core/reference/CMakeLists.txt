@@ -1,5 +1,5 @@
 # jointlimits_reference: an independent, plain double-precision implementation
-# of the joint-limit model of issue 2 (Liu & Prakash), for tests and benchmarks
+# of the joint-limit model (Liu & Prakash), for tests and benchmarks
 # only. It shares no code with the fast path: from core/ it takes just the spec
 # types (limit_spec.h) and the status constants (evaluate.h), both header-only.
 add_library(jointlimits_reference STATIC

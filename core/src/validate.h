@@ -1,4 +1,4 @@
-// The rules a limit set must satisfy before it is compiled (core issue).
+// The rules a limit set must satisfy before it is compiled.
 #ifndef JOINTLIMITS_CORE_SRC_VALIDATE_H_
 #define JOINTLIMITS_CORE_SRC_VALIDATE_H_
 

@@ -1,4 +1,4 @@
-# Tests of the joint-limit core (issue 2).
+# Tests of the joint-limit core.
 include(GoogleTest)
 
 # The double-precision reference against hand-computed cases; needs only the

@@ -1,7 +1,7 @@
-// Every compile error of issue 2's rules, each checked to be INVALID_ARGUMENT
-// with a message naming the joint and the field (the form is `joint "NAME":
-// FIELD: PROBLEM`; only the joint and field are matched, as substrings), and
-// the accepted limits right at each rule's edge.
+// Every compile error of the limit rules (core/src/validate.h), each checked to
+// be INVALID_ARGUMENT with a message naming the joint and the field (the form
+// is `joint "NAME": FIELD: PROBLEM`; only the joint and field are matched, as
+// substrings), and the accepted limits right at each rule's edge.
 #include <cmath>
 #include <limits>
 #include <string>
@@ -95,7 +95,7 @@ TEST(CompileErrors, PolarAngleOutsideOpenInterval) {
 }
 
 TEST(CompileErrors, AzimuthGapOf190Degrees) {
-  // The issue's example: gaps 50, 50, 50, 190, 20.
+  // A gap past 180 degrees: gaps 50, 50, 50, 190, 20.
   SwingPolygon p{{{40, 0}, {40, 50}, {40, 100}, {40, 150}, {40, 340}}};
   ExpectError(
       SetWith(Joint("l_shoulder", p)), "l_shoulder",

@@ -1,7 +1,7 @@
 // Curated edge cases on every fast path: identity, psi at 0 and near 180, t
 // at +-180, w = 0, a' on a vertex and on an edge, huge and tiny norms, NaN
 // and Inf. Each answer is checked against the reference (MatchesReference)
-// and, where the issue fixes it, against a hand-computed value.
+// and, where the model fixes it, against a hand-computed value.
 #include <cmath>
 #include <limits>
 

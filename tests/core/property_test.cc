@@ -1,4 +1,4 @@
-// Seeded property tests of every fast path (issue 2, "Tests"): idempotent
+// Seeded property tests of every fast path: idempotent
 // clamp, valid clamped outputs, valid inputs unchanged, q ~ -q, unit finite
 // outputs, NEAREST never farther than RADIAL, and output options that do not
 // change the answer.

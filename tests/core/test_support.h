@@ -1,6 +1,6 @@
 // Shared helpers of the core tests: the fast paths to run, seeded random
 // limits and rotations, a batch runner, and the comparison with the
-// double-precision reference under the tolerances of issue 2.
+// double-precision reference under the accuracy budget below.
 #ifndef JOINTLIMITS_TESTS_CORE_TEST_SUPPORT_H_
 #define JOINTLIMITS_TESTS_CORE_TEST_SUPPORT_H_
 
@@ -23,7 +23,7 @@ namespace jointlimits::testing {
 namespace ref = ::jointlimits::reference;
 
 // ---------------------------------------------------------------------------
-// Tolerances (issue 2, "Accuracy in float32").
+// Tolerances: the accuracy budget in float32.
 
 /// Boundary position and clamped outputs: within 1e-4 degrees of the
 /// reference.
@@ -196,8 +196,8 @@ struct KernelAnswer {
 };
 
 /// Checks one kernel answer against the reference `r` for input `q`, with
-/// every rule of issue 2: exact hygiene bits; verdicts equal except within
-/// the verdict band; excesses and clamped rotation within kAccuracyDeg
+/// every rule of the accuracy budget: exact hygiene bits; verdicts equal except
+/// within the verdict band; excesses and clamped rotation within kAccuracyDeg
 /// (widened only by the problem's sensitivity); valid inputs unchanged;
 /// outputs unit, finite and in the input's hemisphere; near a half-turn swing
 /// only validity and finiteness.

@@ -1,7 +1,7 @@
-"""A plain double-precision reference of the joint-limit model (issue 2).
+"""A plain double-precision reference of the joint-limit model.
 
-Written from the conventions of issue 2 and Liu & Prakash (shared/paper),
-not from the C++ code: speed is no goal, trigonometry is used freely, and
+Written from the model's conventions (below) and Liu & Prakash, "The
+Parameterization of Joint Rotation with the Unit Quaternion", not from the C++ code: speed is no goal, trigonometry is used freely, and
 every quantity is computed the way the definitions state it.
 
 Conventions (all angles in degrees, quaternions (x, y, z, w)):

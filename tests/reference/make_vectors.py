@@ -411,7 +411,8 @@ def basic_cases():
         "inside an ellipse (10, 145) with twist [-80, 90].", [elbow],
         [[[0, 0, 0, 1]], [[float(f32(0.7071068)), 0, 0, float(f32(0.7071068))]]]))
 
-    # Twist ranges with no swing limit, incl. issue 2's wrap-around example.
+    # Twist ranges with no swing limit, incl. the wrap-around example (t = 175 in
+    # [-150, 100] is 35 out toward -150).
     wrap = free_joint("wrist", twist=(-150, 100))
     ts = [175, -175, 125, 100, -150, 0, 99.9, -150.1, 180, 155, 154, 156,
           -100, 160, -179]

@@ -1,5 +1,5 @@
-"""Checks of the numpy reference itself: hand-computed cases from issue 2 and
-the README, and brute-force cross-checks of its geometry."""
+"""Checks of the numpy reference itself: hand-computed cases from the model's
+definitions and the README, and brute-force cross-checks of its geometry."""
 
 import math
 

@@ -1,4 +1,4 @@
-# Reliability tests of jointlimits-server (issue 7): the store under faults
+# Reliability tests of jointlimits-server: the store under faults
 # (SIGKILL loop, read-only and full data directory, damaged files),
 # concurrency (replaces and deletes under 16 streams) and a one-minute soak
 # with the server's memory sampled. pytest modules run by Debian's

@@ -1,4 +1,4 @@
-"""Support for the reliability tests (issue 7): the server tests' helpers
+"""Support for the reliability tests: the server tests' helpers
 (tests/server/jlserver.py, imported from there, not copied), process
 figures from /proc, tmpfs mounts, an unprivileged server, and a place to
 report the figures the tests measure.

@@ -1,4 +1,4 @@
-"""Concurrency (issue 7, reliability): replaces and deletes of limit sets
+"""Concurrency (reliability): replaces and deletes of limit sets
 while 16 streams (and unary calls) evaluate against them; every result must
 be consistent with exactly one version of its set, and no stream may end
 with anything but OK.

@@ -1,4 +1,4 @@
-"""A soak (issue 7, reliability): a minute of mixed load (long pipelined
+"""A soak (reliability): a minute of mixed load (long pipelined
 streams, short and cancelled streams on fresh connections, unary
 evaluations, puts, deletes, gets, lists, health checks) with the server's
 resident memory, threads and open files sampled every second from

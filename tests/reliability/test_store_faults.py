@@ -1,4 +1,4 @@
-"""The store under faults (issue 7, reliability): SIGKILL in a loop of
+"""The store under faults (reliability): SIGKILL in a loop of
 concurrent writes, a data directory that turns read-only, a full one, and
 files damaged the ways an interrupted write or a crash damages them.
 

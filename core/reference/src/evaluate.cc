@@ -1,5 +1,5 @@
 // Evaluation of one rotation by the reference: hygiene, swing-twist split,
-// verdict, excess and clamp, exactly as the definitions of issue 2.
+// verdict, excess and clamp, exactly as the model's definitions (reference.h).
 #include <cmath>
 #include <limits>
 
@@ -48,7 +48,7 @@ Quat JointRotation(const JointLimitSpec& limit, const Quat& q_c) {
 /// a' = R(q_c) z = R(swing) z because the twist fixes z. For swing (x, y, 0,
 /// w) the third column of its rotation matrix gives a' = (2wy, -2wx, 1 -
 /// 2(x^2 + y^2)), so with w >= 0 the azimuth of a' is atan2(-x, y): the swing
-/// axis angle phi = atan2(y, x) minus 90 degrees. This also is the issue's
+/// axis angle phi = atan2(y, x) minus 90 degrees. This also is the model's
 /// rule at psi = 180 (w = 0, a' = -z), and it keeps full precision near 180
 /// where a'_x and a'_y vanish.
 SwingTwist Decompose(const Quat& q_c) {

@@ -73,7 +73,7 @@ double PolygonBoundaryDeg(const SwingPolygon& p, double alpha_deg) {
   return p.vertices[best].polar_deg;
 }
 
-/// Issue 2: f(alpha) = a b / sqrt((b cos alpha)^2 + (a sin alpha)^2).
+/// The ellipse: f(alpha) = a b / sqrt((b cos alpha)^2 + (a sin alpha)^2).
 double EllipseBoundaryDeg(const SwingEllipse& e, double alpha_deg) {
   const double a = e.half_angle_x_deg, b = e.half_angle_y_deg;
   const double c = std::cos(alpha_deg * kRadPerDeg);

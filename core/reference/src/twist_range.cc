@@ -16,7 +16,7 @@ double CircleDistanceDeg(double a, double b) {
 
 }  // namespace
 
-/// Issue 2: valid iff min <= t <= max. t lives in (-180, 180], so t = 180 is
+/// Valid iff min <= t <= max. t lives in (-180, 180], so t = 180 is
 /// the angle -180 and lies in a range starting at -180.
 bool TwistInside(const TwistRange& range, double t_deg) {
   if (range.min_deg <= t_deg && t_deg <= range.max_deg) return true;

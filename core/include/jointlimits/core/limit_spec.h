@@ -1,7 +1,7 @@
 // Plain descriptions of joint limits, before validation and compilation.
 //
 /// The model is Liu & Prakash, "The Parameterization of Joint Rotation with the
-/// Unit Quaternion" (shared/paper): in a joint's constraint frame +z is the
+/// Unit Quaternion": in a joint's constraint frame +z is the
 /// reference orientation a; a rotation q_c splits into swing (the direct
 /// rotation of a to a' = q_c a q_c^-1) and twist about z. The swing limit is a
 /// spherical polygon of key orientations joined by minor great arcs, or an

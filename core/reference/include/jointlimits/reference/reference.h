@@ -1,7 +1,7 @@
-// The double-precision reference of the joint-limit model (issue 2).
+// The double-precision reference of the joint-limit model.
 //
-/// Written plainly from the definitions in issue 2 and Liu & Prakash (shared
-/// paper), sharing no code with the fast path in core/src. Trigonometry is
+/// Written plainly from the model's definitions (below) and Liu & Prakash,
+/// sharing no code with the fast path in core/src. Trigonometry is
 /// used freely; speed is not a goal. All angles are in degrees.
 ///
 /// Model, for one joint with parent frame P and child frame C:
