@@ -8,6 +8,7 @@
 #include "grpcpp/grpcpp.h"
 #include "jointlimits/v1/jointlimits.grpc.pb.h"
 #include "server/auth.h"
+#include "server/grpc_metrics.h"
 #include "server/limits.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -20,14 +21,18 @@ namespace jointlimits::server {
 /// snapshot and is evaluated wholly against the version of its set in that
 /// snapshot (FrameResult.limit_set_version says which). With an Authorizer,
 /// both methods need a token of scope `read` (or `admin`).
+///
+/// Its calls' gRPC metrics are counted here, not by an interceptor (see
+/// GrpcMetrics): `grpc_metrics` must name this service in `self_counted`.
 class ConstraintsService final : public v1::Constraints::CallbackService {
  public:
   /// All must outlive the service; `auth` may be null (no
-  /// authentication), `metrics` too (nothing counted).
+  /// authentication), `metrics` and `grpc_metrics` too (nothing counted).
   ConstraintsService(const Registry* registry, const ServingState* state,
                      const Authorizer* auth = nullptr,
                      const ServerLimits& limits = {},
-                     Metrics* metrics = nullptr);
+                     Metrics* metrics = nullptr,
+                     const GrpcMetrics* grpc_metrics = nullptr);
 
   grpc::ServerUnaryReactor* Evaluate(grpc::CallbackServerContext* context,
                                      const v1::FrameBatch* request,
@@ -47,6 +52,9 @@ class ConstraintsService final : public v1::Constraints::CallbackService {
   const Authorizer* auth_;
   const ServerLimits limits_;
   Metrics* const metrics_;
+  /// The methods' gRPC counters (null: not counted).
+  const GrpcMetrics::Method* const evaluate_metrics_;
+  const GrpcMetrics::Method* const stream_metrics_;
   StreamTracker streams_;
 };
 

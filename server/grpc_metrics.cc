@@ -1,7 +1,6 @@
 #include "server/grpc_metrics.h"
 
-#include <atomic>
-#include <chrono>
+#include <algorithm>
 
 #include "absl/strings/str_cat.h"
 #include "google/protobuf/descriptor.h"
@@ -19,57 +18,32 @@ const char* TypeLabel(const google::protobuf::MethodDescriptor& m) {
   return "unary";
 }
 
-/// One per call: started when made, handled (with the code and the time
-/// since) when the status goes out.
+/// One per intercepted call, counting it by GrpcCallMetrics' rules.
 class MetricsInterceptor final : public grpc::experimental::Interceptor {
  public:
   explicit MetricsInterceptor(const GrpcMetrics::Method* method)
-      : method_(method), start_(std::chrono::steady_clock::now()) {
-    method_->started->Increment();
-  }
-
-  ~MetricsInterceptor() override {
-    // A call that ended without sending a status (cancelled before its
-    // handler finished) counts as Canceled, so started == handled.
-    if (!handled_.exchange(true)) {
-      Handled(static_cast<int>(grpc::StatusCode::CANCELLED));
-    }
-  }
+      : call_(method) {}
 
   void Intercept(
       grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             InterceptionHookPoints::POST_RECV_MESSAGE) &&
         methods->GetRecvMessage() != nullptr) {
-      method_->received->Increment();
+      call_.Received();
     }
     if (methods->QueryInterceptionHookPoint(
             InterceptionHookPoints::PRE_SEND_MESSAGE)) {
-      method_->sent->Increment();
+      call_.Sent();
     }
     if (methods->QueryInterceptionHookPoint(
-            InterceptionHookPoints::PRE_SEND_STATUS) &&
-        !handled_.exchange(true)) {
-      Handled(static_cast<int>(methods->GetSendStatus().error_code()));
+            InterceptionHookPoints::PRE_SEND_STATUS)) {
+      call_.Handled(methods->GetSendStatus().error_code());
     }
     methods->Proceed();
   }
 
  private:
-  void Handled(int code) {
-    if (code < 0 || code >= static_cast<int>(method_->handled.size())) {
-      code = static_cast<int>(grpc::StatusCode::UNKNOWN);
-    }
-    method_->handled[code]->Increment();
-    method_->seconds->Observe(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
-            .count());
-  }
-
-  const GrpcMetrics::Method* const method_;
-  const std::chrono::steady_clock::time_point start_;
-  /// Reads and writes of one stream may be intercepted on two threads.
-  std::atomic<bool> handled_{false};
+  GrpcCallMetrics call_;
 };
 
 class MetricsInterceptorFactory final
@@ -81,7 +55,9 @@ class MetricsInterceptorFactory final
   grpc::experimental::Interceptor* CreateServerInterceptor(
       grpc::experimental::ServerRpcInfo* info) override {
     const GrpcMetrics::Method* method = metrics_->Find(info->method());
-    return method == nullptr ? nullptr : new MetricsInterceptor(method);
+    return method == nullptr || !method->intercepted
+               ? nullptr
+               : new MetricsInterceptor(method);
   }
 
  private:
@@ -101,7 +77,8 @@ const prometheus::Histogram::BucketBoundaries& GrpcMetrics::HandlingBuckets() {
 }
 
 GrpcMetrics::GrpcMetrics(prometheus::Registry* registry,
-                         const std::vector<std::string>& services) {
+                         const std::vector<std::string>& services,
+                         const std::vector<std::string>& self_counted) {
   auto& started = prometheus::BuildCounter()
                       .Name("grpc_server_started_total")
                       .Help("Total number of RPCs started on the server.")
@@ -143,6 +120,8 @@ GrpcMetrics::GrpcMetrics(prometheus::Registry* registry,
                                          {"grpc_service", service->full_name()},
                                          {"grpc_method", m.name()}};
       auto method = std::make_unique<Method>();
+      method->intercepted = std::find(self_counted.begin(), self_counted.end(),
+                                      name) == self_counted.end();
       method->started = &started.Add(labels);
       method->received = &received.Add(labels);
       method->sent = &sent.Add(labels);
@@ -164,6 +143,27 @@ const GrpcMetrics::Method* GrpcMetrics::Find(
     absl::string_view full_method) const {
   auto it = methods_.find(full_method);
   return it == methods_.end() ? nullptr : it->second.get();
+}
+
+GrpcCallMetrics::GrpcCallMetrics(const GrpcMetrics::Method* method)
+    : method_(method),
+      start_(method == nullptr ? std::chrono::steady_clock::time_point{}
+                               : std::chrono::steady_clock::now()) {
+  if (method_ != nullptr) method_->started->Increment();
+}
+
+GrpcCallMetrics::~GrpcCallMetrics() { Handled(grpc::StatusCode::CANCELLED); }
+
+void GrpcCallMetrics::Handled(grpc::StatusCode code) {
+  if (method_ == nullptr || handled_.exchange(true)) return;
+  int index = static_cast<int>(code);
+  if (index < 0 || index >= static_cast<int>(method_->handled.size())) {
+    index = static_cast<int>(grpc::StatusCode::UNKNOWN);
+  }
+  method_->handled[index]->Increment();
+  method_->seconds->Observe(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+          .count());
 }
 
 std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>

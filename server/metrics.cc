@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <exception>
@@ -44,6 +45,30 @@ struct EntryMetrics {
 namespace {
 
 constexpr uint64_t kByteOnes = 0x0101010101010101ull;
+
+/// The position of each kind's status bit (one bit each).
+constexpr std::array<int, kOutsideKinds> OutsideShifts() {
+  std::array<int, kOutsideKinds> shift{};
+  for (size_t k = 0; k < kOutsideKinds; ++k) {
+    shift[k] = std::countr_zero(kOutsideKindTable[k].status_bit);
+  }
+  return shift;
+}
+constexpr std::array<int, kOutsideKinds> kOutsideShift = OutsideShifts();
+static_assert([] {
+  for (const OutsideKind& kind : kOutsideKindTable) {
+    if (std::popcount(kind.status_bit) != 1) return false;
+  }
+  return true;
+}());
+
+/// The sum of the 8 bytes of `lanes`: pairs into 16-bit lanes (each at
+/// most 510), then the four added by one multiply into the top 16 bits.
+constexpr uint64_t SumBytes(uint64_t lanes) {
+  constexpr uint64_t kEvenBytes = 0x00ff00ff00ff00ffull;
+  const uint64_t pairs = (lanes & kEvenBytes) + ((lanes >> 8) & kEvenBytes);
+  return (pairs * 0x0001000100010001ull) >> 48;
+}
 
 /// The gauges and counters read when scraped: the registry's size, the open
 /// streams and the process's CPU, memory and file descriptors (the
@@ -159,19 +184,28 @@ class LiveCollectable final : public prometheus::Collectable {
 
 std::array<uint64_t, kOutsideKinds> CountOutside(const uint8_t* status,
                                                  size_t n) {
+  // Each kind's bit moved to bit 0 of its byte and added bytewise into one
+  // word of 8 byte lanes (shift, and, add per word and kind: no popcount,
+  // which a baseline x86-64 build calls out of line), the lanes summed
+  // every 255 words, before one could pass 255.
+  constexpr size_t kMaxWordsPerSum = 255;
   std::array<uint64_t, kOutsideKinds> count{};
   size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    uint64_t word;
-    std::memcpy(&word, status + i, 8);
-    for (size_t k = 0; k < kOutsideKinds; ++k) {
-      count[k] +=
-          std::popcount(word & (kByteOnes * kOutsideKindTable[k].status_bit));
+  while (n - i >= 8) {
+    const size_t words = std::min((n - i) / 8, kMaxWordsPerSum);
+    std::array<uint64_t, kOutsideKinds> lanes{};
+    for (size_t w = 0; w < words; ++w, i += 8) {
+      uint64_t word;
+      std::memcpy(&word, status + i, 8);
+      for (size_t k = 0; k < kOutsideKinds; ++k) {
+        lanes[k] += (word >> kOutsideShift[k]) & kByteOnes;
+      }
     }
+    for (size_t k = 0; k < kOutsideKinds; ++k) count[k] += SumBytes(lanes[k]);
   }
   for (; i < n; ++i) {
     for (size_t k = 0; k < kOutsideKinds; ++k) {
-      count[k] += (status[i] & kOutsideKindTable[k].status_bit) != 0;
+      count[k] += (status[i] >> kOutsideShift[k]) & 1;
     }
   }
   return count;

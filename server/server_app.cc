@@ -155,10 +155,13 @@ int RunServer(const ServerFlags& flags) {
           stream_source.load(std::memory_order_acquire);
       return source == nullptr ? 0 : source->active_streams();
     });
+    // The Constraints service counts its own calls: no interceptor on the
+    // path of its batches.
     grpc_metrics = std::make_unique<GrpcMetrics>(
         metrics->registry().get(),
         std::vector<std::string>(std::begin(kServedServices),
-                                 std::end(kServedServices)));
+                                 std::end(kServedServices)),
+        std::vector<std::string>{"jointlimits.v1.Constraints"});
     absl::StatusOr<std::unique_ptr<MetricsEndpoint>> endpoint =
         MetricsEndpoint::Start(flags.metrics_listen, *metrics);
     if (!endpoint.ok()) {
@@ -194,7 +197,7 @@ int RunServer(const ServerFlags& flags) {
   LimitSetsService limit_sets(&catalog, &writer, &state, auth.get(),
                               metrics.get());
   ConstraintsService constraints(&registry, &state, auth.get(), flags.limits,
-                                 metrics.get());
+                                 metrics.get(), grpc_metrics.get());
   stream_source.store(&constraints, std::memory_order_release);
   // The endpoint's threads read `constraints` at every scrape: stop them
   // before it goes, on every way out.

@@ -27,9 +27,10 @@ bool IsHuge(const v1::FrameResult& r) {
 StreamReactor* StreamReactor::Start(
     grpc::CallbackServerContext* context, const Registry* registry,
     const ServingState* state, StreamTracker* tracker, const Authorizer* auth,
-    const ServerLimits& limits, Metrics* metrics) {
-  std::shared_ptr<StreamReactor> stream(
-      new StreamReactor(context, registry, tracker, auth, limits, metrics));
+    const ServerLimits& limits, Metrics* metrics,
+    const GrpcMetrics::Method* grpc_method) {
+  std::shared_ptr<StreamReactor> stream(new StreamReactor(
+      context, registry, tracker, auth, limits, metrics, grpc_method));
   stream->self_ = stream;
   std::optional<grpc::Status> finish;
   PendingOps ops;
@@ -79,12 +80,14 @@ StreamReactor* StreamReactor::Start(
 StreamReactor::StreamReactor(grpc::CallbackServerContext* context,
                              const Registry* registry, StreamTracker* tracker,
                              const Authorizer* auth, const ServerLimits& limits,
-                             Metrics* metrics)
+                             Metrics* metrics,
+                             const GrpcMetrics::Method* grpc_method)
     : peer_(context->peer()),
       tracker_(tracker),
       auth_(auth),
       limits_(limits),
       metrics_(metrics),
+      call_metrics_(grpc_method),
       cache_(registry),
       histories_(limits.max_subjects_per_stream) {
   std::lock_guard<std::mutex> lock(mu_);
@@ -130,6 +133,7 @@ void StreamReactor::OnReadDone(bool ok) {
     FinishWith(std::move(finish));
     return;
   }
+  call_metrics_.Received();
   if (absl::Status auth = RecheckToken(); !auth.ok()) {
     // The batch just read is not evaluated; those before are answered.
     {
@@ -210,7 +214,10 @@ void StreamReactor::OnDone() {
 void StreamReactor::StartPending(const PendingOps& ops) {
   // After mu_ is released: StartWrite and StartRead run deep into gRPC, and
   // the reaction on the other thread would wait for mu_ meanwhile.
-  if (ops.write != nullptr) StartWrite(ops.write, ops.options);
+  if (ops.write != nullptr) {
+    call_metrics_.Sent();
+    StartWrite(ops.write, ops.options);
+  }
   if (ops.read) StartRead(&request_);
 }
 
@@ -271,6 +278,7 @@ void StreamReactor::FinishWith(std::optional<grpc::Status> status) {
             absl::Status(static_cast<absl::StatusCode>(status->error_code()),
                          status->error_message()));
   }
+  call_metrics_.Handled(status->error_code());
   Finish(*std::move(status));
 }
 

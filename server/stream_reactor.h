@@ -16,6 +16,7 @@
 #include "grpcpp/grpcpp.h"
 #include "jointlimits/v1/jointlimits.pb.h"
 #include "server/auth.h"
+#include "server/grpc_metrics.h"
 #include "server/limits.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -47,14 +48,16 @@ class StreamReactor final
   static constexpr size_t kPipelineDepth = 4;
 
   /// Creates the reactor for a new call; it owns itself until OnDone.
-  /// `auth` may be null (no authentication), `metrics` too (nothing
-  /// counted); all must outlive the call.
+  /// `auth` may be null (no authentication), `metrics` and `grpc_method`
+  /// (the call's gRPC counters) too (nothing counted); all must outlive the
+  /// call.
   static StreamReactor* Start(grpc::CallbackServerContext* context,
                               const Registry* registry,
                               const ServingState* state, StreamTracker* tracker,
                               const Authorizer* auth,
                               const ServerLimits& limits,
-                              Metrics* metrics = nullptr);
+                              Metrics* metrics = nullptr,
+                              const GrpcMetrics::Method* grpc_method = nullptr);
 
   /// Ends the stream once the batches already read are answered.
   void Drain();
@@ -67,7 +70,8 @@ class StreamReactor final
  private:
   StreamReactor(grpc::CallbackServerContext* context, const Registry* registry,
                 StreamTracker* tracker, const Authorizer* auth,
-                const ServerLimits& limits, Metrics* metrics);
+                const ServerLimits& limits, Metrics* metrics,
+                const GrpcMetrics::Method* grpc_method);
 
   /// OK, or why the call's token is no longer good (only rechecked when the
   /// token file changed since the last check).
@@ -96,6 +100,9 @@ class StreamReactor final
   const Authorizer* const auth_;
   const ServerLimits limits_;
   Metrics* const metrics_;
+  /// The call's gRPC metrics: started here, a message per read and write,
+  /// handled at Finish.
+  GrpcCallMetrics call_metrics_;
   /// Keeps the reactor alive until OnDone.
   std::shared_ptr<StreamReactor> self_;
 

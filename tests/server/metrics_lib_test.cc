@@ -12,6 +12,7 @@
 #include "jointlimits/core/evaluate.h"
 #include "prometheus/text_serializer.h"
 #include "server/catalog.h"
+#include "server/grpc_metrics.h"
 #include "server/health_service.h"
 #include "server/metrics.h"
 #include "server/registry.h"
@@ -19,18 +20,32 @@
 namespace jointlimits::server {
 namespace {
 
+std::array<uint64_t, kOutsideKinds> CountByByte(
+    const std::vector<uint8_t>& status) {
+  std::array<uint64_t, kOutsideKinds> want{};
+  for (uint8_t s : status) {
+    for (size_t k = 0; k < kOutsideKinds; ++k) {
+      want[k] += (s & kOutsideKindTable[k].status_bit) != 0;
+    }
+  }
+  return want;
+}
+
 TEST(CountOutsideTest, MatchesAByteLoopAtEveryLength) {
   std::mt19937 rng(3);
-  for (size_t n = 0; n < 70; ++n) {
+  std::vector<size_t> lengths;
+  for (size_t n = 0; n < 70; ++n) lengths.push_back(n);
+  // Around the 255-word sums and past several of them.
+  for (size_t n : {2032, 2039, 2040, 2041, 2048, 4080, 4081, 7681}) {
+    lengths.push_back(n);
+  }
+  for (size_t n : lengths) {
     std::vector<uint8_t> status(n);
-    for (uint8_t& s : status) s = static_cast<uint8_t>(rng() & 0x0f);
-    std::array<uint64_t, kOutsideKinds> want{};
-    for (uint8_t s : status) {
-      for (size_t k = 0; k < kOutsideKinds; ++k) {
-        want[k] += (s & kOutsideKindTable[k].status_bit) != 0;
-      }
-    }
-    EXPECT_EQ(CountOutside(status.data(), n), want) << n;
+    for (uint8_t& s : status) s = static_cast<uint8_t>(rng() & 0x1f);
+    EXPECT_EQ(CountOutside(status.data(), n), CountByByte(status)) << n;
+    // Every bit set: the byte lanes at their fullest.
+    std::vector<uint8_t> full(n, 0xff);
+    EXPECT_EQ(CountOutside(full.data(), n), CountByByte(full)) << n;
   }
 }
 
@@ -74,6 +89,60 @@ TEST(MetricsTest, LimitSetLabelsStopAtTheCap) {
                       " 12"),
             std::string::npos)
       << text;
+}
+
+double Value(const prometheus::Registry& registry, const std::string& name,
+             const std::string& method, const std::string& code = "") {
+  for (const prometheus::MetricFamily& family : registry.Collect()) {
+    if (family.name != name) continue;
+    for (const prometheus::ClientMetric& metric : family.metric) {
+      bool match = true;
+      bool has_code = false;
+      for (const prometheus::ClientMetric::Label& label : metric.label) {
+        if (label.name == "grpc_method") match &= label.value == method;
+        if (label.name == "grpc_code") {
+          has_code = true;
+          match &= label.value == code;
+        }
+      }
+      if (!match || has_code != !code.empty()) continue;
+      return family.type == prometheus::MetricType::Histogram
+                 ? static_cast<double>(metric.histogram.sample_count)
+                 : metric.counter.value;
+    }
+  }
+  ADD_FAILURE() << "no " << name << " for " << method << " " << code;
+  return -1;
+}
+
+TEST(GrpcCallMetricsTest, CountsAsTheInterceptorDoes) {
+  prometheus::Registry registry;
+  GrpcMetrics grpc_metrics(&registry, {"jointlimits.v1.Constraints"},
+                           {"jointlimits.v1.Constraints"});
+  const GrpcMetrics::Method* stream =
+      grpc_metrics.Find("/jointlimits.v1.Constraints/Stream");
+  ASSERT_NE(stream, nullptr);
+  EXPECT_FALSE(stream->intercepted);
+  EXPECT_EQ(grpc_metrics.Find("/jointlimits.v1.Constraints/Nope"), nullptr);
+  {
+    GrpcCallMetrics call(stream);
+    call.Received();
+    call.Received();
+    call.Sent();
+    call.Handled(grpc::StatusCode::NOT_FOUND);
+    call.Handled(grpc::StatusCode::OK);  // only the first status counts
+  }
+  { GrpcCallMetrics never_finished(stream); }  // counts as Canceled
+  { GrpcCallMetrics off; }                     // counts nothing
+  const std::string m = "Stream";
+  EXPECT_EQ(Value(registry, "grpc_server_started_total", m), 2);
+  EXPECT_EQ(Value(registry, "grpc_server_msg_received_total", m), 2);
+  EXPECT_EQ(Value(registry, "grpc_server_msg_sent_total", m), 1);
+  EXPECT_EQ(Value(registry, "grpc_server_handled_total", m, "NotFound"), 1);
+  EXPECT_EQ(Value(registry, "grpc_server_handled_total", m, "OK"), 0);
+  EXPECT_EQ(Value(registry, "grpc_server_handled_total", m, "Canceled"), 1);
+  EXPECT_EQ(Value(registry, "grpc_server_handling_seconds", m), 2);
+  EXPECT_EQ(Value(registry, "grpc_server_started_total", "Evaluate"), 0);
 }
 
 TEST(HealthStateTest, NotServingUntilToldAndForGoodAfterShutdown) {
