@@ -1,6 +1,9 @@
 #include "cli/connection.h"
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -64,10 +67,23 @@ absl::Status ApplyConnectionFlags(const ConnectionFlags& f,
     options->tls = t;
   }
   if (!f.token_file.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(f.token_file, ec)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--token-file: cannot read ", f.token_file, ": is a directory"));
+    }
+    errno = 0;
     std::ifstream in(f.token_file, std::ios::binary);
+    if (!in) {
+      const int error = errno;
+      return absl::InvalidArgumentError(
+          absl::StrCat("--token-file: cannot read ", f.token_file,
+                       error != 0 ? absl::StrCat(": ", std::strerror(error))
+                                  : std::string()));
+    }
     std::ostringstream text;
-    if (in) text << in.rdbuf();
-    if (!in || in.bad()) {
+    text << in.rdbuf();
+    if (in.bad()) {
       return absl::InvalidArgumentError(
           absl::StrCat("--token-file: cannot read ", f.token_file));
     }

@@ -14,7 +14,8 @@ enum ExitCode : int {
   /// Bad command line (unknown option, missing argument, bad value).
   kExitUsage = 2,
   /// An input file cannot be read or parsed (limit-set JSON, poses CSV, a
-  /// joint the set does not have).
+  /// joint the set does not have), or a file of the connection flags
+  /// (--token-file, --tls-ca, --tls-cert, --tls-key) cannot be used.
   kExitInput = 3,
   /// An output file cannot be written.
   kExitOutput = 4,

@@ -96,6 +96,17 @@ Failure InputFailure(const absl::Status& status) {
   return Failure{kExitInput, std::string(status.message())};
 }
 
+// Connect contacts no server (the channel connects on the first call), so
+// its errors are the command line's (an empty --addr) or those of the files
+// the connection flags name (--token-file, --tls-ca, --tls-cert, --tls-key:
+// unreadable, empty, not PEM, a token that cannot be sent), never a call's.
+Failure ConnectFailure(const absl::Status& status, const GlobalFlags& g) {
+  int code = kExitInput;
+  if (g.addr.empty()) code = kExitUsage;
+  if (status.code() == absl::StatusCode::kInternal) code = kExitInternal;
+  return Failure{code, std::string(status.message())};
+}
+
 absl::StatusOr<std::unique_ptr<Client>> Connect(const GlobalFlags& g) {
   client::ClientOptions options;
   options.address = g.addr;
@@ -119,7 +130,7 @@ int RunPut(const GlobalFlags& g, const std::string& file,
   auto set = client::ReadLimitSetFile(file);
   if (!set.ok()) return Fail(InputFailure(set.status()));
   auto c = Connect(g);
-  if (!c.ok()) return Fail(RpcFailure(c.status(), g));
+  if (!c.ok()) return Fail(ConnectFailure(c.status(), g));
   auto stored = (*c)->Put(*set, expected_version);
   if (!stored.ok()) return Fail(RpcFailure(stored.status(), g));
   std::cout << absl::StrFormat("put %s: version %d (%d joints)\n",
@@ -131,7 +142,7 @@ int RunPut(const GlobalFlags& g, const std::string& file,
 int RunGet(const GlobalFlags& g, const std::string& name,
            const std::string& out) {
   auto c = Connect(g);
-  if (!c.ok()) return Fail(RpcFailure(c.status(), g));
+  if (!c.ok()) return Fail(ConnectFailure(c.status(), g));
   auto set = (*c)->Get(name);
   if (!set.ok()) return Fail(RpcFailure(set.status(), g));
   std::string json = client::LimitSetToJson(*set);
@@ -147,7 +158,7 @@ int RunGet(const GlobalFlags& g, const std::string& name,
 
 int RunList(const GlobalFlags& g, bool as_json) {
   auto c = Connect(g);
-  if (!c.ok()) return Fail(RpcFailure(c.status(), g));
+  if (!c.ok()) return Fail(ConnectFailure(c.status(), g));
   auto sets = (*c)->List();
   if (!sets.ok()) return Fail(RpcFailure(sets.status(), g));
   if (as_json) {
@@ -172,7 +183,7 @@ int RunList(const GlobalFlags& g, bool as_json) {
 int RunDelete(const GlobalFlags& g, const std::string& name,
               uint64_t expected_version) {
   auto c = Connect(g);
-  if (!c.ok()) return Fail(RpcFailure(c.status(), g));
+  if (!c.ok()) return Fail(ConnectFailure(c.status(), g));
   auto version = (*c)->Delete(name, expected_version);
   if (!version.ok()) return Fail(RpcFailure(version.status(), g));
   std::cout << absl::StrFormat("deleted %s (was version %d)\n", name, *version);
@@ -181,7 +192,7 @@ int RunDelete(const GlobalFlags& g, const std::string& name,
 
 int RunHealth(const GlobalFlags& g, const std::string& service) {
   auto c = Connect(g);
-  if (!c.ok()) return Fail(RpcFailure(c.status(), g));
+  if (!c.ok()) return Fail(ConnectFailure(c.status(), g));
   auto status = (*c)->Health(service);
   if (!status.ok()) return Fail(RpcFailure(status.status(), g));
   std::cout << client::ServingStatusName(*status) << "\n";
@@ -259,7 +270,7 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
                                       bool clamp, v1::Projection projection,
                                       PoseTable* table, Evaluation* ev) {
   auto c = Connect(g);
-  if (!c.ok()) return RpcFailure(c.status(), g);
+  if (!c.ok()) return ConnectFailure(c.status(), g);
   auto set = (*c)->Get(e.set);
   if (!set.ok()) return RpcFailure(set.status(), g);
   std::vector<std::string> joints;

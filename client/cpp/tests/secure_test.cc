@@ -235,10 +235,44 @@ TEST_F(SecureTest, TheCli) {
   EXPECT_EQ(Cli({"--token", kAdmin, "list"}).exit_code, 2);
   r = RunCli({"--help"});
   EXPECT_FALSE(absl::StrContains(r.out, "--token ")) << r.out;
-  // An unreadable token file is named.
-  r = Cli({"--token-file", dir_->File("none"), "list"});
-  EXPECT_NE(r.exit_code, 0);
+  // A token file that cannot be read or used is an input error (exit 3,
+  // not a failed call), named with its flag; the token is never shown.
+  const std::string spaced_file = dir_->File("spaced.token");
+  WriteFile(spaced_file, absl::StrCat(kAdmin, " ", kAdmin, "\n"));
+  const std::string empty_file = dir_->File("empty.token");
+  WriteFile(empty_file, " \n");
+  const struct {
+    std::string file;
+    std::string message;
+  } bad_tokens[] = {
+      {dir_->File("none"),
+       absl::StrCat("--token-file: cannot read ", dir_->File("none"),
+                    ": No such file or directory")},
+      {dir_->path().string(),
+       absl::StrCat("--token-file: cannot read ", dir_->path().string(),
+                    ": is a directory")},
+      {empty_file, absl::StrCat("--token-file: ", empty_file, " is empty")},
+      {spaced_file, "token: contains a space"},
+  };
+  for (const auto& bad : bad_tokens) {
+    r = Cli({"--token-file", bad.file, "list"});
+    EXPECT_EQ(r.exit_code, 3) << bad.file << Describe(r);
+    EXPECT_TRUE(absl::StrContains(r.err, bad.message)) << r.err;
+    EXPECT_FALSE(absl::StrContains(r.err + r.out, kAdmin)) << Describe(r);
+  }
+  ::setenv("JOINTLIMITS_TOKEN_FILE", dir_->File("none").c_str(), 1);
+  r = Cli({"list"});
+  ::unsetenv("JOINTLIMITS_TOKEN_FILE");
+  EXPECT_EQ(r.exit_code, 3) << Describe(r);
   EXPECT_TRUE(absl::StrContains(r.err, "--token-file: cannot read")) << r.err;
+  // So are the TLS files.
+  r = RunCli(
+      {"--addr", server_->address(), "--tls-ca", dir_->File("none"), "list"});
+  EXPECT_EQ(r.exit_code, 3) << Describe(r);
+  EXPECT_TRUE(absl::StrContains(r.err, "tls-ca: cannot read")) << r.err;
+  r = RunCli({"--addr", server_->address(), "--tls-ca", set_file, "list"});
+  EXPECT_EQ(r.exit_code, 3) << Describe(r);
+  EXPECT_TRUE(absl::StrContains(r.err, "is not a PEM file")) << r.err;
   // Without the client certificate, or verifying with another CA.
   r = RunCli({"--addr", server_->address(), "--timeout", "30", "--tls-ca",
               Pem("ca.pem"), "--token-file", admin_file, "list"});
