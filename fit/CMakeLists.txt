@@ -5,6 +5,7 @@ add_library(jointlimits_fit
   src/fit.cc
   src/joint_motion.cc
   src/report_json.cc
+  src/speed_fit.cc
   src/sphere_stats.cc
   src/swing_polygon.cc
 )

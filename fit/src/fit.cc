@@ -14,6 +14,7 @@
 #include "glm/glm.hpp"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "jointlimits/core/evaluate.h"
+#include "jointlimits/fit/speed_fit.h"
 #include "jointlimits/fit/sphere_stats.h"
 #include "jointlimits/fit/swing_polygon.h"
 #include "jointlimits/motion/quat.h"
@@ -247,6 +248,14 @@ absl::Status ValidateFitOptions(const FitOptions& options) {
     return absl::InvalidArgumentError(absl::StrCat(
         "margin_deg is ", options.margin_deg, ", must be in [0, 90)"));
   }
+  if (!(options.speed_coverage > 0.0 && options.speed_coverage <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "speed_coverage is ", options.speed_coverage, ", must be in (0, 1]"));
+  }
+  if (!(options.speed_margin >= 0.0 && options.speed_margin <= 100.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "speed_margin is ", options.speed_margin, ", must be in [0, 100]"));
+  }
   return absl::OkStatus();
 }
 
@@ -402,6 +411,15 @@ absl::StatusOr<JointFit> FitJoint(const JointMotion& motion,
   report.bone_source = motion.bone_source;
   report.bone_spread_deg = motion.bone_spread_rad * kDegPerRad;
   report.motion_range_deg = motion.motion_range_rad * kDegPerRad;
+  if (options.speed) {
+    const SpeedFit speed =
+        FitSpeed(motion, options.speed_coverage, options.speed_margin);
+    fit->limit.max_speed_deg_s = speed.max_speed_deg_s;
+    report.max_speed_deg_s = speed.max_speed_deg_s;
+    report.speed_quantile_deg_s = speed.quantile_deg_s;
+    report.speed_observed_max_deg_s = speed.observed_max_deg_s;
+    report.speed_pairs = speed.pairs;
+  }
   return fit;
 }
 

@@ -37,7 +37,7 @@ nlohmann::json JointJson(const JointFitReport& j) {
   if (j.unreachable_swings > 0) {
     swing["unreachable_swings"] = j.unreachable_swings;
   }
-  return {
+  nlohmann::json out = {
       {"joint", j.joint},
       {"parent", j.parent},
       {"samples", j.samples},
@@ -54,6 +54,13 @@ nlohmann::json JointJson(const JointFitReport& j) {
       {"motion_range_deg", j.motion_range_deg},
       {"safety_margin_deg", j.safety_deg},
   };
+  if (j.max_speed_deg_s > 0.0) {
+    out["speed"] = {{"max_speed_deg_s", j.max_speed_deg_s},
+                    {"quantile_deg_s", j.speed_quantile_deg_s},
+                    {"observed_max_deg_s", j.speed_observed_max_deg_s},
+                    {"frame_pairs", j.speed_pairs}};
+  }
+  return out;
 }
 
 }  // namespace
@@ -64,6 +71,10 @@ std::string FitReportToJson(const FitReport& report, const std::string& name) {
   out["options"] = {{"vertices", report.options.vertices},
                     {"coverage", report.options.coverage},
                     {"margin_deg", report.options.margin_deg}};
+  if (report.options.speed) {
+    out["options"]["speed_coverage"] = report.options.speed_coverage;
+    out["options"]["speed_margin"] = report.options.speed_margin;
+  }
   out["clips"] = nlohmann::json::array();
   for (const FitClipInfo& c : report.clips) {
     out["clips"].push_back({{"file", c.source},

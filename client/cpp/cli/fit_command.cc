@@ -57,6 +57,18 @@ FitCommand::FitCommand(CLI::App* app) {
                    "ends of the twist range")
       ->check(CLI::Range(0.0, 89.0))
       ->capture_default_str();
+  cmd_->add_flag("--speed", options_.speed,
+                 "Also fit each joint's max_speed_deg_s from the speeds "
+                 "observed frame to frame (at each clip's Frame Time)");
+  cmd_->add_option("--speed-coverage", options_.speed_coverage,
+                   "With --speed: the quantile F of the observed speeds the "
+                   "limit starts from, in (0, 1] (1: the fastest)")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->capture_default_str();
+  cmd_->add_option("--speed-margin", options_.speed_margin,
+                   "With --speed: the limit is the F quantile x (1 + M)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
   cmd_->add_option("--report", report_,
                    "Also write a JSON report: per joint samples, fraction "
                    "inside, polygon and cone areas, twist range");
@@ -112,15 +124,19 @@ int FitCommand::Run() const {
       result->report.skipped.size(),
       report_.empty() ? "" : absl::StrCat(" (reasons in ", report_, ")"),
       out_ == "-" ? "<stdout>" : out_, options.name);
-  out << absl::StrFormat("%-28s %8s %7s %10s %10s %6s  %s\n", "joint",
-                         "samples", "inside", "polygon_sr", "cone_sr", "ratio",
-                         "twist_deg");
+  out << absl::StrFormat(
+      "%-28s %8s %7s %10s %10s %6s  %-16s%s\n", "joint", "samples", "inside",
+      "polygon_sr", "cone_sr", "ratio", "twist_deg",
+      options.speed ? " max_speed_deg_s (observed max)" : "");
   for (const fit::JointFitReport& j : result->report.joints) {
     out << absl::StrFormat(
-        "%-28s %8d %7.4f %10.4f %10.4f %6.3f  %s\n", j.joint, j.samples,
+        "%-28s %8d %7.4f %10.4f %10.4f %6.3f  %-16s%s\n", j.joint, j.samples,
         j.inside_fraction, j.polygon_area_sr, j.cone_area_sr,
         j.cone_area_sr > 0 ? j.polygon_area_sr / j.cone_area_sr : 0.0,
-        TwistText(j));
+        TwistText(j),
+        options.speed ? absl::StrFormat(" %15.1f (%.1f)", j.max_speed_deg_s,
+                                        j.speed_observed_max_deg_s)
+                      : "");
   }
   return kExitOk;
 }

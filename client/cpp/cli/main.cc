@@ -16,6 +16,7 @@
 //     import CLIP.bvh --out poses.csv
 //     fit CLIP.bvh [CLIP.bvh ...] --out set.json [--name NAME] [--joints A,B]
 //         [--vertices N] [--coverage F] [--margin-deg D] [--report FILE]
+//         [--speed [--speed-coverage F] [--speed-margin M]]
 //
 // Exit codes: cli/exit_codes.h and client/cpp/README.md.
 #include <cstdint>
@@ -43,6 +44,7 @@
 #include "jointlimits/client/client.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "jointlimits/core/evaluate.h"
+#include "jointlimits/core/speed.h"
 #include "wire/convert.h"
 
 namespace jointlimits::cli {
@@ -259,6 +261,17 @@ std::optional<Failure> EvaluateLocal(const EvalFlags& e, bool clamp,
   out.swing_excess_deg = ev->results.swing_excess_deg.data();
   out.twist_excess_deg = ev->results.twist_excess_deg.data();
   out.clamped = clamp ? ev->results.rotations.data() : nullptr;
+  // A clip's frames at their times: the speed rule over the whole clip.
+  const size_t jc = table->joint_count;
+  std::vector<float> history_rotations(4 * jc);
+  std::vector<uint8_t> history_status(jc);
+  SpeedHistory history{history_rotations.data(), history_status.data()};
+  SpeedInput speed{table->frame_time_us.data(), &history};
+  if (!table->frame_time_us.empty()) {
+    ev->results.speed_excess_deg_s.assign(n, 0.0f);
+    in.speed = &speed;
+    out.speed_excess_deg_s = ev->results.speed_excess_deg_s.data();
+  }
   ev->violating_frames = (*compiled)->Evaluate(in, out);
   ev->against = absl::StrCat("limits file ", e.limits);
   return std::nullopt;
@@ -285,6 +298,8 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
   ev->results.swing_excess_deg.assign(n, 0.0f);
   ev->results.twist_excess_deg.assign(n, 0.0f);
   if (clamp) ev->results.rotations.assign(n * 4, 0.0f);
+  const bool timed = !table->frame_time_us.empty();
+  if (timed) ev->results.speed_excess_deg_s.assign(n, 0.0f);
 
   client::StreamOptions stream_options;
   stream_options.window = e.window;
@@ -296,6 +311,9 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
   options.clamp = clamp;
   options.projection = projection;
   options.report_excess = true;
+  // A clip's frames at their times, as one subject of the stream: the speed
+  // rule follows from batch to batch.
+  options.subject = e.bvh;
   // seq -> first frame of its batch.
   std::map<uint64_t, std::pair<size_t, size_t>> batch_frames;
   std::optional<Failure> failure;
@@ -329,7 +347,9 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
         !CheckSize(r.twist_excess_deg_size(), count * jc, "twist_excess_deg",
                    &f) ||
         (clamp &&
-         !CheckSize(r.rotations_size(), count * jc * 4, "rotation", &f))) {
+         !CheckSize(r.rotations_size(), count * jc * 4, "rotation", &f)) ||
+        (timed && !CheckSize(r.speed_excess_deg_s_size(), count * jc,
+                             "speed_excess_deg_s", &f))) {
       failure = f;
       return false;
     }
@@ -340,6 +360,10 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
           r.swing_excess_deg(static_cast<int>(i));
       ev->results.twist_excess_deg[base + i] =
           r.twist_excess_deg(static_cast<int>(i));
+      if (timed) {
+        ev->results.speed_excess_deg_s[base + i] =
+            r.speed_excess_deg_s(static_cast<int>(i));
+      }
     }
     if (clamp) {
       for (size_t i = 0; i < count * jc * 4; ++i) {
@@ -357,6 +381,10 @@ std::optional<Failure> EvaluateRemote(const GlobalFlags& g, const EvalFlags& e,
       auto r = (*session)->Next();
       if (!r.ok()) return RpcFailure(r.status(), g);
       if (!take(*r)) return failure;
+    }
+    if (timed) {
+      options.frame_time_us =
+          std::span<const int64_t>(table->frame_time_us.data() + first, count);
     }
     v1::FrameBatch batch = client::MakeBatch(
         e.set, static_cast<uint32_t>(count),
@@ -406,7 +434,7 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
                           &table, &ev);
   if (failure) return Fail(*failure);
 
-  size_t outside = 0, invalid = 0, renormalized = 0;
+  size_t outside = 0, invalid = 0, renormalized = 0, too_fast = 0;
   for (const PoseRow& row : table.rows) {
     const uint8_t s =
         ev.results
@@ -414,6 +442,7 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
     if (s & kStatusOutside) ++outside;
     if (s & kStatusInvalidInput) ++invalid;
     if (s & kStatusRenormalized) ++renormalized;
+    if (s & kStatusTooFast) ++too_fast;
   }
   if (!e.out.empty()) {
     absl::Status written =
@@ -429,13 +458,19 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
   }
   summary << absl::StrFormat(
       "%s: %d rotations in %d frames against %s: %d outside, %d invalid, %d "
-      "renormalized, %d frame(s) violating; wrote %s\n",
+      "renormalized, %d frame(s) violating%s; wrote %s\n",
       clamp ? "clamp" : "check", table.rows.size(), table.frames.size(),
       ev.against, outside, invalid, renormalized, ev.violating_frames,
+      table.frame_time_us.empty()
+          ? ""
+          : absl::StrCat(", ", too_fast,
+                         " too fast (at the clip's Frame Time)"),
       e.out.empty()  ? "nothing"
       : e.out == "-" ? "<stdout>"
                      : e.out);
-  if (!clamp && (outside > 0 || invalid > 0)) return kExitOutside;
+  if (!clamp && (outside > 0 || invalid > 0 || too_fast > 0)) {
+    return kExitOutside;
+  }
   return kExitOk;
 }
 

@@ -43,6 +43,9 @@ struct PoseTable {
   /// frames.size() x joint_count x 4 floats (x, y, z, w); joints a frame
   /// does not list hold the identity.
   std::vector<float> rotations;
+  /// One timestamp per frame, microseconds (a BVH clip's, from its Frame
+  /// Time): the speed rule then runs. Empty for a pose CSV.
+  std::vector<int64_t> frame_time_us;
 };
 
 /// Parses `text` (the contents of `source`, named in errors as
@@ -64,6 +67,9 @@ struct PoseResults {
   /// frames x joints x 4: the clamped rotations (clamp), or empty to write
   /// the input rotations (check).
   std::vector<float> rotations;
+  /// frames x joints: degrees per second over the joint's max_speed_deg_s
+  /// (with PoseTable::frame_time_us; else empty).
+  std::vector<float> speed_excess_deg_s;
 };
 
 /// The result CSV text.

@@ -9,10 +9,11 @@ add_executable(jointlimits_client_test
   cli_motion_test.cc
   pose_csv_test.cc
   secure_test.cc
+  speed_motion_test.cc
   vectors_test.cc)
 target_link_libraries(jointlimits_client_test PRIVATE
   jointlimits_client jointlimits_cli_support jointlimits_wire jointlimits_core
-  jointlimits_motion jointlimits_vector_runner nlohmann_json::nlohmann_json
+  jointlimits_motion jointlimits_fit jointlimits_vector_runner nlohmann_json::nlohmann_json
   GTest::gtest GTest::gtest_main absl::strings)
 target_compile_definitions(jointlimits_client_test PRIVATE
   JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -30,6 +31,7 @@ set(_jl_client_suites
   "cli|CliTest.*"
   "motion|CliMotionTest.*"
   "csv|PoseCsvTest.*"
+  "speed_motion|SpeedMotionTest.*:SpeedCliTest.*"
   "vectors|VectorsTest.*:VectorFilesTest.*"
   "secure|SecureTest.*:LoadBalancingTest.*")
 foreach(entry ${_jl_client_suites})

@@ -160,7 +160,8 @@ TEST_F(CliMotionTest, FitOptionsAndErrors) {
   EXPECT_EQ(r.exit_code, 3) << Describe(r);
 }
 
-// Per joint: frames outside, largest excess, first frame outside.
+// Per joint: frames outside, largest excess, first frame outside (and, at the
+// clip's Frame Time, three speed columns after them).
 struct JointLine {
   int outside = -1;
   std::string first;
@@ -170,7 +171,7 @@ std::map<std::string, JointLine> Summary(const std::string& out) {
   for (const std::string& line : Lines(out)) {
     std::vector<std::string> cells =
         absl::StrSplit(line, ' ', absl::SkipEmpty());
-    if (cells.size() == 5 && cells[0] != "joint") {
+    if ((cells.size() == 5 || cells.size() == 8) && cells[0] != "joint") {
       rows[cells[0]] = {std::stoi(cells[1]), cells[4]};
     }
   }

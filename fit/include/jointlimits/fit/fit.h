@@ -54,6 +54,17 @@ struct FitOptions {
   /// Angular margin (degrees) around every held swing and at both ends of
   /// the twist arc.
   double margin_deg = 5.0;
+  /// Also fit each joint's max_speed_deg_s (speed_fit.h): the
+  /// `speed_coverage` quantile of the speeds observed frame to frame, in
+  /// (0, 1], times (1 + speed_margin), speed_margin >= 0. The defaults, twice
+  /// the 99th percentile, keep a capture glitch (a joint of the CMU clips
+  /// jumps at 10000 deg/s once) out of the limit, so that a 90-degree jump in
+  /// one 60 Hz frame is still too fast, while the other clips of the same
+  /// subject raise alarms on 0.07 % of their joint-frames (the measurement:
+  /// client/cpp/tests/speed_motion_test.cc).
+  bool speed = false;
+  double speed_coverage = 0.99;
+  double speed_margin = 1.0;
 };
 
 /// Checks the options: INVALID_ARGUMENT naming the field.
@@ -92,6 +103,13 @@ struct JointFitReport {
   double motion_range_deg = 0.0;
   /// The internal margin added to hold every sample after float32 rounding.
   double safety_deg = 0.0;
+  /// With FitOptions::speed: the fitted max_speed_deg_s (else 0), the
+  /// speed quantile it came from, the fastest speed observed, and the frame
+  /// pairs measured.
+  double max_speed_deg_s = 0.0;
+  double speed_quantile_deg_s = 0.0;
+  double speed_observed_max_deg_s = 0.0;
+  size_t speed_pairs = 0;
 };
 
 struct FitClipInfo {
