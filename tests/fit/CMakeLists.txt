@@ -6,6 +6,7 @@ add_executable(jointlimits_fit_tests
   fit_mocap_test.cc
   fit_synthetic_test.cc
   joint_motion_test.cc
+  speed_fit_test.cc
   fit_test_support.cc
   swing_polygon_test.cc)
 target_include_directories(jointlimits_fit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
