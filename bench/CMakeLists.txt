@@ -4,9 +4,13 @@ add_library(jointlimits_paper_table STATIC paper_table.cc)
 target_link_libraries(jointlimits_paper_table PUBLIC jointlimits_core)
 
 # jointlimits-bench: the core's figures (Google Benchmark; not a timed test).
-add_executable(jointlimits-bench kernel_bench.cc)
+# speed_bench.cc: the speed rule on a real clip (with limits fitted to it).
+add_executable(jointlimits-bench kernel_bench.cc speed_bench.cc)
 target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
-                                                jointlimits_paper_table benchmark::benchmark)
+                                                jointlimits_paper_table jointlimits_fit
+                                                jointlimits_motion benchmark::benchmark)
+target_compile_definitions(jointlimits-bench PRIVATE
+  JOINTLIMITS_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(load)
 
 # jointlimits-kernel-icount: the kernel under callgrind (bench/kernel_icount.sh).

@@ -7,14 +7,14 @@
 /// AVX-512; it permutes the quaternions among the lanes, and their
 /// thresholds are permuted alike), and each frame's transposed groups are
 /// kept for the next frame's test, so a batch is transposed once. Per lane:
-/// <p, f>, |p|^2, |f|^2 (twelve multiply-adds), and
-/// <p, f>^2 < c2 |p|^2 |f|^2 with c2 = cos^2(theta_max / 2) plus a margin
-/// over the float32 rounding of both sides (speed_rule.cc), so that no turn
-/// above theta_max is missed; the few that pass are decided in double
-/// precision. That float32 bound holds for norms near 1: a non-unit input
-/// (kStatusRenormalized) is the caller's to decide exactly, and a
-/// non-finite one (whose test is false) gets no verdict anyway. No
-/// division, square root or trigonometry.
+/// six 2 x 2 determinants p_i f_k - p_k f_i (a multiply and a fused
+/// multiply-subtract each), their squares summed into w, and w > lo with
+/// lo = sin^2(theta_max / 2) less a margin over the float32 rounding and the
+/// norms' leeway (speed_rule.cc), so that no turn above theta_max is
+/// missed; the few that pass are decided in double precision. That float32
+/// bound holds for norms near 1: a non-unit input (kStatusRenormalized) is the
+/// caller's to decide exactly, and a non-finite one (whose test is false) gets
+/// no verdict anyway. No division, square root or trigonometry.
 #include <cstring>
 
 #undef HWY_TARGET_INCLUDE
@@ -103,22 +103,25 @@ HWY_INLINE void LoadGroup(D d, const float* q, size_t avail, V& x, V& y, V& z,
   Load4(d, buf, x, y, z, w);
 }
 
-/// |q|^2 of the lanes.
-HWY_INLINE V Norm2(V x, V y, V z, V w) {
-  V n = hn::Mul(x, x);
-  n = hn::MulAdd(y, y, n);
-  n = hn::MulAdd(z, z, n);
-  return hn::MulAdd(w, w, n);
-}
-
-/// The lanes whose turn from p to f may exceed their threshold (c, in lane
-/// order), given |p|^2 |f|^2.
-HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V prod, V c) {
-  V dot = hn::Mul(px, fx);
-  dot = hn::MulAdd(py, fy, dot);
-  dot = hn::MulAdd(pz, fz, dot);
-  dot = hn::MulAdd(pw, fw, dot);
-  return hn::Lt(hn::Mul(dot, dot), hn::Mul(c, prod));
+/// The lanes whose turn from p to f may exceed their threshold (lo, in lane
+/// order): w > lo with w = sum_{i<k} (p_i f_k - p_k f_i)^2 =
+/// |p|^2 |f|^2 - <p, f>^2 (Lagrange's identity), whose six 2 x 2
+/// determinants keep their precision for small turns where <p, f>^2 against
+/// |p|^2 |f|^2 would cancel. (The norms are within 1e-3 of 1: lo allows for
+/// them.)
+HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V lo) {
+  const V dxy = hn::MulSub(px, fy, hn::Mul(py, fx));
+  const V dxz = hn::MulSub(px, fz, hn::Mul(pz, fx));
+  const V dxw = hn::MulSub(px, fw, hn::Mul(pw, fx));
+  const V dyz = hn::MulSub(py, fz, hn::Mul(pz, fy));
+  const V dyw = hn::MulSub(py, fw, hn::Mul(pw, fy));
+  const V dzw = hn::MulSub(pz, fw, hn::Mul(pw, fz));
+  // Summed as a tree: three short chains instead of one of six.
+  const V w1 = hn::MulAdd(dxz, dxz, hn::Mul(dxy, dxy));
+  const V w2 = hn::MulAdd(dyz, dyz, hn::Mul(dxw, dxw));
+  const V w3 = hn::MulAdd(dzw, dzw, hn::Mul(dyw, dyw));
+  const V w = hn::Add(hn::Add(w1, w2), w3);
+  return hn::Gt(w, lo);
 }
 
 /// Appends base + i for the quaternions i of a group whose lanes are in
@@ -137,7 +140,7 @@ HWY_INLINE size_t Emit(D d, M pass, size_t base, uint32_t* out, size_t n) {
 
 size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
                              const float* frames, size_t frame_count,
-                             size_t joint_count, const float* c2,
+                             size_t joint_count, const float* lo,
                              uint32_t* out) {
   const D d;
   const size_t N = hn::Lanes(d);
@@ -147,11 +150,11 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
   // up, and the previous frame's transposed groups are kept for the next.
   const size_t G = (J + N - 1) / N;
   constexpr size_t kSlots = kMaxJointsPerSet + HWY_LANES(float);
-  HWY_ALIGN float c2l[kSlots];  // thresholds in lane order, -1: padding
+  HWY_ALIGN float lol[kSlots];  // thresholds in lane order, 4: padding
   for (size_t g = 0; g < G; ++g) {
     for (size_t l = 0; l < N; ++l) {
       const size_t q = g * N + QuatOf(l, N);
-      c2l[g * N + l] = q < J ? c2[q] : -1.0f;
+      lol[g * N + l] = q < J ? lo[q] : 4.0f;
     }
   }
   // Lanes of the last group that hold a joint.
@@ -160,18 +163,17 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
     lane_quat[l] = static_cast<float>(QuatOf(l, N));
   const M last_real = hn::Lt(hn::Load(d, lane_quat),
                              hn::Set(d, static_cast<float>(J - (G - 1) * N)));
-  // The previous frame's groups, transposed, and their |q|^2.
-  HWY_ALIGN float prev_t[5 * kSlots];
+  // The previous frame's groups, transposed.
+  HWY_ALIGN float prev_t[4 * kSlots];
   V x, y, z, w;
   if (prev_frames == nullptr) {
     for (size_t g = 0; g < G; ++g) {
       LoadGroup(d, first_prev + 4 * g * N, J - g * N, x, y, z, w);
-      float* t = prev_t + 5 * g * N;
+      float* t = prev_t + 4 * g * N;
       hn::Store(x, d, t);
       hn::Store(y, d, t + N);
       hn::Store(z, d, t + 2 * N);
       hn::Store(w, d, t + 3 * N);
-      hn::Store(Norm2(x, y, z, w), d, t + 4 * N);
     }
   }
   size_t n = 0;
@@ -179,28 +181,23 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
     const float* fk = frames + 4 * J * k;
     const size_t avail = (frame_count - k) * J;
     for (size_t g = 0; g < G; ++g) {
-      V fx, fy, fz, fw, px, py, pz, pw, np;
+      V fx, fy, fz, fw, px, py, pz, pw;
       LoadGroup(d, fk + 4 * g * N, avail - g * N, fx, fy, fz, fw);
-      const V nf = Norm2(fx, fy, fz, fw);
       if (prev_frames != nullptr) {
         LoadGroup(d, prev_frames + 4 * (J * k + g * N), avail - g * N, px, py,
                   pz, pw);
-        np = Norm2(px, py, pz, pw);
       } else {
-        float* t = prev_t + 5 * g * N;
+        float* t = prev_t + 4 * g * N;
         px = hn::Load(d, t);
         py = hn::Load(d, t + N);
         pz = hn::Load(d, t + 2 * N);
         pw = hn::Load(d, t + 3 * N);
-        np = hn::Load(d, t + 4 * N);
         hn::Store(fx, d, t);
         hn::Store(fy, d, t + N);
         hn::Store(fz, d, t + 2 * N);
         hn::Store(fw, d, t + 3 * N);
-        hn::Store(nf, d, t + 4 * N);
       }
-      M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, hn::Mul(np, nf),
-                    hn::Load(d, c2l + g * N));
+      M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, hn::Load(d, lol + g * N));
       if (g + 1 == G) pass = hn::And(pass, last_real);
       if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
         n = Emit(d, pass, J * k + g * N, out, n);
@@ -221,9 +218,9 @@ HWY_EXPORT(SpeedCandidatesKernel);
 
 size_t SpeedCandidates(const float* first_prev, const float* prev_frames,
                        const float* frames, size_t frame_count,
-                       size_t joint_count, const float* c2, uint32_t* out) {
+                       size_t joint_count, const float* lo, uint32_t* out) {
   return HWY_DYNAMIC_DISPATCH(SpeedCandidatesKernel)(
-      first_prev, prev_frames, frames, frame_count, joint_count, c2, out);
+      first_prev, prev_frames, frames, frame_count, joint_count, lo, out);
 }
 
 }  // namespace jointlimits::internal

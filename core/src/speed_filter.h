@@ -12,17 +12,18 @@ namespace jointlimits::internal {
 /// any norm. Frame k's previous rotations are `prev_frames` + 4 joint_count k
 /// when prev_frames is given (frame_count frames of them), else the frame
 /// before it in `frames`, and `first_prev` (joint_count quaternions) for
-/// frame 0. `c2`: joint_count thresholds.
+/// frame 0. `lo`: joint_count thresholds.
 ///
 /// Writes to `out` (room for frame_count x joint_count) the indices
-/// k joint_count + j, ascending, for which <p, f>^2 < c2_j |p|^2 |f|^2 in
-/// float32. Returns how many. Rounding is bounded for quaternions within
-/// 1e-3 of unit length: those farther (status bit kStatusRenormalized) the
-/// caller decides without the filter. Runs on the best enabled SIMD target
+/// k joint_count + j, ascending, for which w > lo_j in float32,
+/// w = sum_{i<k} (p_i f_k - p_k f_i)^2 = |p|^2 |f|^2 - <p, f>^2: for
+/// quaternions within 1e-3 of unit length, whose |p|^2 |f|^2 lo_j allows
+/// for; those farther (status bit kStatusRenormalized) the caller decides
+/// without the filter. Returns how many. Runs on the best enabled SIMD target
 /// (SetSimdMode / ForceSimdTarget).
 size_t SpeedCandidates(const float* first_prev, const float* prev_frames,
                        const float* frames, size_t frame_count,
-                       size_t joint_count, const float* c2, uint32_t* out);
+                       size_t joint_count, const float* lo, uint32_t* out);
 
 }  // namespace jointlimits::internal
 

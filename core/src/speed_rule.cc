@@ -48,20 +48,12 @@ constexpr double kNever = 4.0;
 
 /// Per joint, for one frame gap: s2 = sin^2(theta_max / 2), theta_max =
 /// max_speed_deg_s x dt (kNever: no limit, or a limit no turn reaches), and
-/// the float32 filter's threshold c2 = cos^2(theta_max / 2) + kFilterMargin
-/// (-1: never).
+/// the float32 filter's threshold lo, a little below s2.
 struct Thresholds {
   uint64_t dt_us = 0;  ///< 0: not computed yet
-  float c2[kMaxJointsPerSet];
+  float lo[kMaxJointsPerSet];
   double s2[kMaxJointsPerSet];
 };
-
-/// Above the float32 rounding of the filter's test, relative to
-/// |p|^2 |f|^2: <p, f>^2 is off by at most ~5e-7 (a four-term dot product,
-/// squared), c2 |p|^2 |f|^2 by ~6e-7; so no turn above theta_max is missed.
-/// Thresholds below it (theta_max under ~0.2 deg) let every moving joint
-/// through to the exact test.
-constexpr double kFilterMargin = 4e-6;
 
 void ComputeThresholds(const CompiledData& cd, uint64_t dt_us, Thresholds* th) {
   th->dt_us = dt_us;
@@ -69,13 +61,22 @@ void ComputeThresholds(const CompiledData& cd, uint64_t dt_us, Thresholds* th) {
   for (size_t j = 0; j < cd.joint_count; ++j) {
     const double max_deg = cd.max_speed_deg_s[j] * seconds;
     if (!(max_deg > 0.0) || max_deg >= 180.0) {
-      th->c2[j] = -1.0f;
+      th->lo[j] = static_cast<float>(kNever);
       th->s2[j] = kNever;
       continue;
     }
     const double s = std::sin(0.5 * max_deg * kDegToRad);
-    th->s2[j] = s * s;
-    th->c2[j] = static_cast<float>(1.0 - s * s + kFilterMargin);
+    const double s2 = s * s;
+    // The filter tests w > lo for quaternions within 1e-3 of unit length
+    // (the others are decided exactly): a turn above theta_max has
+    // w > s2 |p|^2 |f|^2 >= s2 (1 - 1e-3)^4, and the float32 w is off by at
+    // most ~1.5e-7 sqrt(w) + 4e-7 w (each determinant to a few ulps of
+    // |p| |f|). The margin below is several times that, so no turn above
+    // theta_max is missed, however small theta_max.
+    constexpr double kNormLeeway = 0.996;  // < (1 - 1e-3)^4
+    th->lo[j] = static_cast<float>(
+        std::max(0.0, s2 * kNormLeeway * (1.0 - 4e-6) - 1e-6 * s - 1e-13));
+    th->s2[j] = s2;
   }
 }
 
@@ -327,7 +328,7 @@ class SpeedPass {
       if (dt != 0) {
         const Thresholds& th = cache_.For(cd_, dt);
         const size_t n =
-            SpeedCandidates(Prev(f), nullptr, cur, 1, J_, th.c2, cand_);
+            SpeedCandidates(Prev(f), nullptr, cur, 1, J_, th.lo, cand_);
         for (size_t i = 0; i < n; ++i) {
           Decide(f, cand_[i], dt, th, cur, turned_in_);
         }
@@ -383,7 +384,7 @@ class SpeedPass {
     size_t f0 = 0;
     if (clamp_) {
       const size_t n = SpeedCandidates(h_.rotations, nullptr, in_.rotations, 1,
-                                       J_, filter.c2, cand_);
+                                       J_, filter.lo, cand_);
       if (n > 0 || HasNonUnit(0)) visit(0, cand_, n, 0);
       f0 = 1;
     }
@@ -393,9 +394,9 @@ class SpeedPass {
       const float* cur = in_.rotations + 4 * J_ * f0;
       const size_t n =
           clamp_ ? SpeedCandidates(nullptr, out_.clamped + 4 * J_ * (f0 - 1),
-                                   cur, frames, J_, filter.c2, cand_)
+                                   cur, frames, J_, filter.lo, cand_)
                  : SpeedCandidates(Prev(f0), nullptr, cur, frames, J_,
-                                   filter.c2, cand_);
+                                   filter.lo, cand_);
       // Non-unit inputs (rare) make their frames visited.
       uint8_t chunk_bits = OrBytes(out_.status + J_ * f0, frames * J_);
       if (f0 == 0) {
