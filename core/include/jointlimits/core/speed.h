@@ -13,17 +13,24 @@
 /// max_speed_deg_s * dt, along the shortest arc (slerp), and that rotation is
 /// then clamped into the joint's swing and twist limits.
 ///
-/// How it is computed (speed_filter.cc, speed_rule.cc): a SIMD filter in
-/// float32 passes the joints for which <q_p, q_f>^2 < cos^2(theta_max / 2)
-/// |q_p|^2 |q_f|^2 (with a margin over its rounding), in one pass over a
-/// batch's frames; cos^2(theta_max / 2) per joint is computed once per
-/// distinct frame gap, not per quaternion. The few that pass are decided in
-/// double precision by w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2 with
+/// How it is computed (speed_filter.cc, speed_rule.cc): with
 /// w = |q_p|^2 |q_f|^2 - <q_p, q_f>^2 = sum_{i<k} (p_i f_k - p_k f_i)^2
-/// (Lagrange's identity, which keeps its precision for small turns), and
-/// only for those too fast are the angle, 2 atan2(sqrt(w), |<q_p, q_f>|), and
-/// the turned rotation, (sin(theta_max/2) n, cos(theta_max/2)) q_p with n
-/// the axis of q_f q_p^-1, computed. No trigonometric call per quaternion.
+/// (Lagrange's identity, which keeps its precision for small turns, where
+/// 1 - <q_p, q_f>^2 cancels), a turn exceeds theta_max iff
+/// w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2. A SIMD filter in float32 tests
+/// that, with a margin over its rounding, in one pass over a batch's frames
+/// (each frame's transposed joints kept for the next); sin^2(theta_max / 2)
+/// per joint is computed once per distinct frame gap and set, not per
+/// quaternion. The few joints that pass (and any input not within 1e-3 of
+/// unit length) are decided in double precision, and only for those too
+/// fast are the angle, 2 atan2(sqrt(w), |<q_p, q_f>|), and the turned
+/// rotation, (sin(theta_max/2) n, cos(theta_max/2)) q_p with n the axis of
+/// q_f q_p^-1, computed. No trigonometric call per quaternion.
+///
+/// With a clamp, the previous rotation is the clamped result: a joint held
+/// outside its swing or twist limits reads, every frame, as turning from its
+/// clamped rotation to the input, and is too fast while that distance
+/// exceeds theta_max.
 #ifndef JOINTLIMITS_CORE_SPEED_H_
 #define JOINTLIMITS_CORE_SPEED_H_
 
