@@ -1046,8 +1046,10 @@ type FrameBatch struct {
 	// allows (max_speed_deg_s x the time since the previous frame, along the
 	// shortest arc: slerp), then clamped into its swing and twist limits as
 	// without the speed rule; so a limb that teleports follows at the limit's
-	// speed. Status bits 0 to 3 and the swing and twist excess always describe
-	// the input as given.
+	// speed. (A joint held outside its swing or twist limits therefore reads,
+	// every frame, as turning from its clamped rotation to the input.) Status
+	// bits 0 to 3 and the swing and twist excess always describe the input as
+	// given.
 	//
 	// Histories are per Stream call: at most the server's
 	// --max-subjects-per-stream (default 4096) subjects, the least recently
