@@ -11,7 +11,8 @@ add_executable(jointlimits_fit_tests
   swing_polygon_test.cc)
 target_include_directories(jointlimits_fit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jointlimits_fit_tests
-  PRIVATE jointlimits_fit jointlimits_reference absl::strings GTest::gtest_main)
+  PRIVATE jointlimits_fit jointlimits_reference absl::strings
+          nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(jointlimits_fit_tests
   PRIVATE JOINTLIMITS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(jointlimits_fit_tests DISCOVERY_MODE PRE_TEST

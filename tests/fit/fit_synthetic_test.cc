@@ -2,9 +2,11 @@
 // them within half a degree of its boundary) are fitted back: the fitted
 // set's area and boundary match the known one within stated tolerances,
 // every training sample is inside (checked with the core), fresh samples
-// from the same limit are too, and the fit is deterministic.
+// from the same limit are too, twists all round the circle get no twist
+// limit, and the fit is deterministic.
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -13,8 +15,10 @@
 #include "gtest/gtest.h"
 #include "jointlimits/core/evaluate.h"
 #include "jointlimits/fit/fit.h"
+#include "jointlimits/fit/report_json.h"
 #include "jointlimits/fit/swing_polygon.h"
 #include "jointlimits/reference/reference.h"
+#include "nlohmann/json.hpp"
 
 namespace jointlimits::fit {
 namespace {
@@ -232,6 +236,58 @@ TEST(FitSyntheticTest, CoverageLeavesOutliersOut) {
   EXPECT_LT(m.inside_fraction, 1.0);
   EXPECT_GE(m.swing_inside_fraction, 0.98);
   EXPECT_GE(m.twist_inside_fraction, 0.98);
+}
+
+// Twists all round the circle: no twist limit, and the report says why.
+// Twists over [-170, 170] (an arc of 340 degrees) are limited with a 5-degree
+// margin (to +-175) and not with a 12-degree one (the arc would pass 360).
+TEST(FitSyntheticTest, TwistsAllRoundGetNoTwistLimit) {
+  const ref::Vec3 bone{0, 1, 0};
+  struct Case {
+    std::optional<TwistRange> twist;
+    double margin_deg;
+    bool limited;
+  };
+  for (const Case& c : {Case{std::nullopt, 5.0, false},
+                        Case{TwistRange{-170.0, 170.0}, 5.0, true},
+                        Case{TwistRange{-170.0, 170.0}, 12.0, false}}) {
+    SCOPED_TRACE(::testing::Message() << "margin " << c.margin_deg
+                                      << " twist limited " << c.limited);
+    JointLimitSpec known = KnownArm(bone);
+    known.twist = c.twist;
+    std::mt19937_64 rng(11);
+    const std::vector<ref::Quat> training = SampleInside(known, 4000, 0.5, rng);
+    FitOptions options;
+    options.margin_deg = c.margin_deg;
+    const std::vector<motion::BvhClip> clips = {
+        ArmClip("spin.bvh", bone, training)};
+    absl::StatusOr<FitResult> fit = FitLimitSet(clips, options);
+    ASSERT_TRUE(fit.ok()) << fit.status();
+    ASSERT_EQ(fit->limit_set.joints.size(), 1u);
+    const JointLimitSpec& fitted = fit->limit_set.joints[0];
+    const JointFitReport& report = fit->report.joints[0];
+    EXPECT_EQ(fitted.twist.has_value(), c.limited);
+    EXPECT_EQ(report.twist_limited, c.limited);
+    EXPECT_EQ(report.inside_fraction, 1.0);
+    for (uint8_t st : Statuses(fit->limit_set, "arm", training)) {
+      ASSERT_EQ(st & kStatusOutside, 0);
+    }
+    const nlohmann::json json =
+        nlohmann::json::parse(FitReportToJson(fit->report, "spin"));
+    const nlohmann::json& twist = json["joints"][0]["twist"];
+    EXPECT_EQ(twist["limited"], c.limited);
+    if (c.limited) {
+      EXPECT_NEAR(fitted.twist->max_deg, 170.0 + c.margin_deg, 0.5);
+      EXPECT_NEAR(fitted.twist->min_deg, -fitted.twist->max_deg, 1e-9);
+      EXPECT_EQ(twist["max_deg"], fitted.twist->max_deg);
+      EXPECT_FALSE(twist.contains("reason"));
+    } else {
+      EXPECT_NE(twist.value("reason", "").find("whole circle"),
+                std::string::npos)
+          << twist.dump();
+      EXPECT_FALSE(twist.contains("max_deg"));
+    }
+  }
 }
 
 TEST(FitSyntheticTest, Deterministic) {
