@@ -3,11 +3,20 @@
 add_library(jointlimits_paper_table STATIC paper_table.cc)
 target_link_libraries(jointlimits_paper_table PUBLIC jointlimits_core)
 
+# Real motion for the kernel's figures: the data/mocap clips (jointlimits_motion)
+# with a limit set fitted to them (jointlimits_fit).
+add_library(jointlimits_motion_workload STATIC motion_workload.cc)
+target_link_libraries(jointlimits_motion_workload
+  PUBLIC jointlimits_core absl::statusor PRIVATE jointlimits_fit jointlimits_motion)
+target_compile_definitions(jointlimits_motion_workload
+  PUBLIC JOINTLIMITS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # jointlimits-bench: the core's figures (Google Benchmark; not a timed test).
 # speed_bench.cc: the speed rule on a real clip (with limits fitted to it).
 add_executable(jointlimits-bench kernel_bench.cc speed_bench.cc)
 target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
-                                                jointlimits_paper_table jointlimits_fit
+                                                jointlimits_paper_table
+                                                jointlimits_motion_workload jointlimits_fit
                                                 jointlimits_motion benchmark::benchmark)
 target_compile_definitions(jointlimits-bench PRIVATE
   JOINTLIMITS_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -15,7 +24,8 @@ add_subdirectory(load)
 
 # jointlimits-kernel-icount: the kernel under callgrind (bench/kernel_icount.sh).
 add_executable(jointlimits-kernel-icount kernel_icount.cc)
-target_link_libraries(jointlimits-kernel-icount PRIVATE jointlimits_core)
+target_link_libraries(jointlimits-kernel-icount PRIVATE jointlimits_core
+                                                        jointlimits_motion_workload)
 
 # jointlimits-client-fps: frames/s through the C++ client library, compared
 # with the Python client's on the same scenario (bench/clients/compare.py,

@@ -1,18 +1,21 @@
-// jointlimits-kernel-icount: evaluates 3 x 65,536 random quaternions of one
-// benchmark shape (bench/sample_limits.h) with one instruction set, so that
-// bench/kernel_icount.sh can count the kernel's instructions per quaternion
-// under callgrind (valgrind runs AVX2, not AVX-512). Not a benchmark: it
-// prints the shape, mode, target and violating frames, nothing timed.
+// jointlimits-kernel-icount: evaluates 3 x 65,536 quaternions of one
+// benchmark workload with one instruction set, so that bench/kernel_icount.sh
+// can count the kernel's instructions per quaternion under callgrind
+// (valgrind runs AVX2, not AVX-512). Not a benchmark: it prints the
+// workload, mode, target and violating frames, nothing timed.
 //
-//   jointlimits-kernel-icount SHAPE MODE [TARGET]
-//   SHAPE: poly8 | poly64 | ellipse | frame30; MODE: check | clamp;
-//   TARGET: a name from SimdTargetName (default AVX2).
+//   jointlimits-kernel-icount WORKLOAD MODE [TARGET]
+//   WORKLOAD: poly8 | poly64 | ellipse (random rotations, one joint,
+//   bench/sample_limits.h) | frame30 (30 joints) | motion (the data/mocap
+//   clips, bench/motion_workload.h) | one (poly8, one quaternion per call);
+//   MODE: check | clamp; TARGET: a name from SimdTargetName (default AVX2).
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "jointlimits/core/compiled_limit_set.h"
+#include "motion_workload.h"
 #include "sample_limits.h"
 
 namespace jl = jointlimits;
@@ -32,30 +35,51 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "target %s is not available here\n", target.c_str());
     return 2;
   }
-  jl::LimitSetSpec spec;
+  constexpr size_t kQuats = 1 << 16;
+  std::shared_ptr<const jl::CompiledLimitSet> set;
+  std::vector<float> in;
   if (shape == "frame30") {
-    spec = jl::bench::Skeleton30();
-  } else if (shape == "poly8" || shape == "poly64" || shape == "ellipse") {
-    spec.name = shape;
-    spec.joints.push_back(jl::bench::Shape(shape));
+    set = *jl::CompiledLimitSet::Compile(jl::bench::Skeleton30());
+  } else if (shape == "motion") {
+    absl::StatusOr<jl::bench::MotionWorkload> w =
+        jl::bench::LoadMotionWorkload(kQuats);
+    if (!w.ok()) {
+      std::fprintf(stderr, "%s\n", w.status().ToString().c_str());
+      return 1;
+    }
+    set = *jl::CompiledLimitSet::Compile(w->limits);
+    in.assign(w->rotations.begin(),
+              w->rotations.begin() +
+                  4 * kQuats / set->joint_count() * set->joint_count());
+  } else if (shape == "poly8" || shape == "poly64" || shape == "ellipse" ||
+             shape == "one") {
+    set = jl::bench::CompileShape(shape == "one" ? "poly8" : shape);
   } else {
-    std::fprintf(stderr, "unknown shape %s\n", shape.c_str());
+    std::fprintf(stderr, "unknown workload %s\n", shape.c_str());
     return 2;
   }
-  const auto set = jl::CompiledLimitSet::Compile(spec);
-  if (!set.ok()) return 1;
-  constexpr size_t kQuats = 1 << 16;
-  const std::vector<float> in = jl::bench::RandomQuats(kQuats, 7);
-  std::vector<float> out(4 * kQuats);
-  std::vector<uint8_t> st(kQuats);
-  const size_t frames = kQuats / (*set)->joint_count();
+  if (in.empty()) in = jl::bench::RandomQuats(kQuats, 7);
+  const size_t quats = in.size() / 4;
+  std::vector<float> out(4 * quats);
+  std::vector<uint8_t> st(quats);
+  float* const clamped = mode == "clamp" ? out.data() : nullptr;
+  const size_t frames = quats / set->joint_count();
   uint32_t violating = 0;
   for (int r = 0; r < 3; ++r) {
-    violating += (*set)->Evaluate(
-        {in.data(), frames, jl::Projection::kRadial},
-        {st.data(), nullptr, nullptr, mode == "clamp" ? out.data() : nullptr});
+    if (shape == "one") {
+      for (size_t i = 0; i < quats; ++i) {
+        violating +=
+            set->Evaluate({in.data() + 4 * i, 1, jl::Projection::kRadial},
+                          {st.data() + i, nullptr, nullptr,
+                           clamped ? clamped + 4 * i : nullptr});
+      }
+    } else {
+      violating += set->Evaluate({in.data(), frames, jl::Projection::kRadial},
+                                 {st.data(), nullptr, nullptr, clamped});
+    }
   }
-  std::printf("%s %s %s: %u violating frames\n", shape.c_str(), mode.c_str(),
-              jl::ActiveSimdTarget(), violating);
+  std::printf("%s %s %s: %zu quaternions, %u violating frames\n", shape.c_str(),
+              mode.c_str(), jl::ActiveSimdTarget(), frames * set->joint_count(),
+              violating);
   return 0;
 }

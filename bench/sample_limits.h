@@ -3,10 +3,12 @@
 #define JOINTLIMITS_BENCH_SAMPLE_LIMITS_H_
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "jointlimits/core/compiled_limit_set.h"
 #include "jointlimits/core/limit_spec.h"
 
 namespace jointlimits::bench {
@@ -33,6 +35,15 @@ inline JointLimitSpec Shape(const std::string& shape) {
   if (shape == "ellipse") j.swing = SwingEllipse{70.0, 40.0};
   j.twist = TwistRange{-60.0, 80.0};
   return j;
+}
+
+/// A one-joint limit set of the named shape (Shape).
+inline std::shared_ptr<const CompiledLimitSet> CompileShape(
+    const std::string& shape) {
+  LimitSetSpec s;
+  s.name = shape;
+  s.joints.push_back(Shape(shape));
+  return *CompiledLimitSet::Compile(s);
 }
 
 /// n quaternions uniform on S^3 (Shoemake's method via normalized Gaussians),

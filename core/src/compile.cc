@@ -201,7 +201,6 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
     if (js.twist.has_value()) {
       const double lo = js.twist->min_deg * kDegToRad;
       const double hi = js.twist->max_deg * kDegToRad;
-      t.has_twist.push_back(1.0f);
       t.min_at_neg180.push_back(js.twist->min_deg <= -180.0 ? 1.0f : 0.0f);
       // At +-180 the half angle is +-90: exactly (+-1, 0), so that the range
       // [-180, 180] admits t = 180 (cos(pi/2) rounds to 6e-17, not 0).
@@ -226,7 +225,6 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       if (mid > 180.0) mid -= 360.0;
       t.tie_to_max.push_back(mid > js.twist->max_deg ? 1.0f : 0.0f);
     } else {
-      t.has_twist.push_back(0.0f);
       t.min_at_neg180.push_back(1.0f);
       // As the range [-180, 180]: half angles -90 and 90 admit every twist.
       t.min_z.push_back(-1), t.min_w.push_back(0), t.max_z.push_back(1),
@@ -242,36 +240,15 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   // Extend every per-joint array with wrap-around copies, a[k] = a[k mod J]
   // up to J + 16: the kernel loads the parameters of 16 lanes holding
   // joints j0, j0 + 1, ... (mod J) as one vector from &a[j0].
-  for (auto* v : {&t.px,
-                  &t.py,
-                  &t.pz,
-                  &t.pw,
-                  &t.cx,
-                  &t.cy,
-                  &t.cz,
-                  &t.cw,
-                  &t.rx,
-                  &t.ry,
-                  &t.rz,
-                  &t.rw,
-                  &t.inv_a2,
-                  &t.inv_b2,
-                  &t.bin_scale,
-                  &t.has_twist,
-                  &t.min_at_neg180,
-                  &t.min_z,
-                  &t.min_w,
-                  &t.max_z,
-                  &t.max_w,
-                  &t.min_c,
-                  &t.min_s,
-                  &t.max_c,
-                  &t.max_s,
-                  &t.tie_to_max,
-                  &t.clamp_min_z,
-                  &t.clamp_min_w,
-                  &t.clamp_max_z,
-                  &t.clamp_max_w}) {
+  for (auto* v :
+       {&t.px,         &t.py,          &t.pz,          &t.pw,
+        &t.cx,         &t.cy,          &t.cz,          &t.cw,
+        &t.rx,         &t.ry,          &t.rz,          &t.rw,
+        &t.inv_a2,     &t.inv_b2,      &t.bin_scale,   &t.min_at_neg180,
+        &t.min_z,      &t.min_w,       &t.max_z,       &t.max_w,
+        &t.min_c,      &t.min_s,       &t.max_c,       &t.max_s,
+        &t.tie_to_max, &t.clamp_min_z, &t.clamp_min_w, &t.clamp_max_z,
+        &t.clamp_max_w}) {
     WrapTo(*v, padded);
   }
   for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last, &t.edge_base,

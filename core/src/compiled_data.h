@@ -46,10 +46,11 @@ struct JointTable {
   /// the wrap-around copies (n + max_walk); the kernel reads that range as
   /// vectors (EdgeTable is padded by kEdgePadding).
   AlignedVector<int32_t> edge_base, edge_span;
-  // Twist: 1 when limited; the twist quaternions (z, w) = (sin, cos) of half
-  // of each end (unlimited: the ends -180 and 180); (cos, sin) of each end's
-  // full angle; 1 when an exact tie between both ends goes to max.
-  AlignedVector<float> has_twist, min_at_neg180;
+  // Twist: 1 when the range starts at -180; the twist quaternions (z, w) =
+  // (sin, cos) of half of each end (unlimited: the ends -180 and 180); (cos,
+  // sin) of each end's full angle; 1 when an exact tie between both ends goes
+  // to max.
+  AlignedVector<float> min_at_neg180;
   AlignedVector<float> min_z, min_w, max_z, max_w;
   AlignedVector<float> min_c, min_s, max_c, max_s;
   /// The ends a twist clamp goes to: kClampBiasRad inside each end (at most

@@ -1,40 +1,35 @@
-// The per-lane math of the evaluation kernel: the stages one vector of
-// quaternions goes through, for every Highway target (included once per
-// target by each kernel_*.cc; the loops over a batch are in
-// kernel_loops-inl.h).
+// The per-lane math of the evaluation kernel, for every Highway target: the
+// functions one vector of quaternions goes through (kernel_loops-inl.h runs
+// them over a batch). Every function takes the vector type D: the batch
+// loops use the target's full vectors, the small-batch path 4 lanes.
 //
-/// Per quaternion q (x, y, z, w), in lanes, with no trigonometric call and no
-/// allocation (the only polynomials are Highway's atan for excess angles,
-/// SinCosHalf for an ellipse's verdict and Highway's sin and cos for its
-/// clamp point):
-///  1. hygiene: m = max|q_i|; invalid if non-finite or |q| < 1e-6, renormalized
-///     if ||q| - 1| > 1e-3 (|q| = m |q/m|, so huge components do not overflow);
-///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0 (or w = 0 and z < 0);
-///  3. twist (Jolt's GetSwingTwist): s = |(z, w)|, (t_z, t_w) = (z, w) / s
-///     (identity when s = 0, a 180-degree swing); with h = t/2 in [-90, 90],
-///     inside iff sin(h - min/2) >= 0 and sin(max/2 - h) >= 0;
-///  4. swing direction a' = R(q_c) z = (2h, w^2 + z^2 - x^2 - y^2) with
-///     h = (xz + wy, yz - wx) (the paper's eq. 10); at s = 0, h = (y, -x);
-///  5. polygon: the pseudo-angle of h picks a bin, the bin its edge e (one
-///     cross-product test steps to the next edge when the bin holds a vertex);
-///     inside iff a' . n_e >= 0; the radial clamp point is the meridian plane
-///     (normal z x h) cut with the edge plane: c ~ (n_z h, -(n_xy . h));
-///     ellipse: f = (cos^2 alpha / a^2 + sin^2 alpha / b^2)^-1/2, the
-///     boundary's swing at azimuth alpha; with psi = 2 atan2(|(x, y)|, s),
-///     inside iff psi <= f, i.e. |(x, y)| cos(f/2) <= s sin(f/2); c at polar
-///     angle f;
-///  6. clamp: c turned kInwardBias toward z along its meridian, swing' = the
-///     direct rotation z -> c, twist' = the nearer end moved kClampBiasRad
-///     inside, q_c' = swing' twist', output P q_c' C^-1 in the input's
-///     hemisphere (the aim inside makes a clamped rotation re-check inside).
-///
-/// Speed (bench/RESULTS.md): no divide or square-root instruction on the
-/// common path (reciprocal estimates with Newton steps); a polygon whose
-/// edges fit in kMaxTableVectors vectors is read by in-register permutation
-/// (a gather costs about a cycle per lane), on AVX-512 two vectors per
-/// permutation, and so are a joint's bins when it has at most 128.
+/// Per quaternion q = (x, y, z, w), in lanes: no trigonometric call, no
+/// allocation, and on the common path no division or square-root
+/// instruction (hardware reciprocal estimates with a Newton step):
+///  1. hygiene (CheckInput): a vector whose lanes are all within
+///     kNormTolerance of unit goes on as given, since every verdict below is
+///     scale-free and ClampedRotation normalizes what it builds; otherwise
+///     each lane is normalized, and flagged invalid (non-finite, |q| <
+///     kMinNorm: identity) or renormalized;
+///  2. q_c = P^-1 q C, then q_c := -q_c if w < 0, or w = 0 and z < 0
+///     (ToConstraintFrame);
+///  3. swing and twist (Jolt's Quat::GetSwingTwist without its division):
+///     with s^2 = z^2 + w^2, r^2 = x^2 + y^2 and h = (xz + wy, yz - wx),
+///     q_c = swing twist / s^2 with twist = (0, 0, z, w) and swing =
+///     (-h_y, h_x, 0, s^2), and a' = R(q_c) z = (2h, s^2 - r^2) / |q|^2 (the
+///     paper's eq. 10); at a half turn (s^2 < kHalfTurnS2) the twist is
+///     identity and h = (y, -x);
+///  4. the verdicts: TwistInside, PolygonInside (the polygon's edge from
+///     PolygonSector), EllipseInside;
+///  5. the boundary on h's meridian as a half-angle swing (sin(f/2) u_perp,
+///     cos(f/2)) ~ (k1 u_perp, k2), f its polar angle: PolygonBoundary,
+///     EllipseInside;
+///  6. ClampSwing (that swing turned kInwardBias toward z) and
+///     ClampedRotation (swing' twist', twist' the nearer end kClampBiasRad
+///     inside, normalized, P q_c' C^-1 in the input's hemisphere).
 
-// Not per target: the tables and the scalar NEAREST search.
+// Not per target: the tables and the kernel's interface.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -61,25 +56,48 @@ namespace jointlimits::internal {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-using D = hn::ScalableTag<float>;
-using DI = hn::RebindToSigned<D>;
-using V = hn::Vec<D>;
-using VI = hn::Vec<DI>;
-using M = hn::Mask<D>;
+template <class D>
+using VecF = hn::Vec<D>;
+template <class D>
+using MaskF = hn::Mask<D>;
+
+/// The most float lanes of any target (AVX-512): stack buffers hold this
+/// many quaternions.
+constexpr size_t kMaxLanes = 16;
+static_assert(HWY_MAX_BYTES / sizeof(float) <= kMaxLanes);
 
 constexpr float kRadToDeg = 57.29577951308232f;
 /// How far inside the boundary a clamp aims, in radians of swing (and of
 /// twist: the clamp ends in JointTable): a few float roundings of a unit
 /// quaternion, so that a clamped rotation re-checks inside.
 constexpr float kInwardBias = 1e-6f;
+/// Below this s^2 = z^2 + w^2 of q_c (a swing within 1e-10 rad of a half
+/// turn) the twist is undefined and taken as identity; it also keeps every
+/// product ClampedRotation normalizes far above FLT_MIN.
+constexpr float kHalfTurnS2 = 1e-20f;
 
+/// Newton steps after the hardware estimates of 1/x and 1/sqrt(x). x86's
+/// estimates have 12 bits (AVX-512: 14): one step gives about 2e-7 relative
+/// (AVX-512: 1e-8), enough for a unit output (RSqrt), two the float's
+/// precision, which boundary positions need (RSqrtPrecise). Highway's
+/// portable estimate (EMU128, SCALAR: about 2e-3) takes two for either.
+#if HWY_TARGET == HWY_EMU128 || HWY_TARGET == HWY_SCALAR
+constexpr int kNewtonSteps = 2, kPreciseNewtonSteps = 2;
+#elif HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+constexpr int kNewtonSteps = 1, kPreciseNewtonSteps = 1;
+#else
+constexpr int kNewtonSteps = 1, kPreciseNewtonSteps = 2;
+#endif
+
+template <class D>
 struct Quat4 {
-  V x, y, z, w;
+  VecF<D> x, y, z, w;
 };
 
-HWY_INLINE Quat4 QMul(const Quat4& a, const Quat4& b) {
-  // Hamilton product (the paper's eq. 1), as fused multiply-adds.
-  Quat4 r;
+/// The Hamilton product a b (the paper's eq. 1), as fused multiply-adds.
+template <class D>
+HWY_INLINE Quat4<D> QMul(const Quat4<D>& a, const Quat4<D>& b) {
+  Quat4<D> r;
   r.x = hn::MulAdd(
       a.w, b.x, hn::MulAdd(a.x, b.w, hn::MulSub(a.y, b.z, hn::Mul(a.z, b.y))));
   r.y = hn::MulAdd(
@@ -91,48 +109,60 @@ HWY_INLINE Quat4 QMul(const Quat4& a, const Quat4& b) {
   return r;
 }
 
-HWY_INLINE Quat4 Conj(const Quat4& q) {
+template <class D>
+HWY_INLINE Quat4<D> Conj(const Quat4<D>& q) {
   return {hn::Neg(q.x), hn::Neg(q.y), hn::Neg(q.z), q.w};
 }
 
-/// 1/sqrt(x) from the hardware estimate and one Newton step
-/// (y' = y (1.5 - 0.5 x y^2)): relative error ~1e-7 on AVX-512 (14-bit
-/// estimate) and ~5e-6 where the estimate is 12-bit; a second step there.
-HWY_INLINE V RSqrt(D d, V x) {
-  V y = hn::ApproximateReciprocalSqrt(x);
-  const V half = hn::Set(d, 0.5f), three_half = hn::Set(d, 1.5f);
-  const V hx = hn::Mul(half, x);
-  y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), three_half));
-#if HWY_TARGET != HWY_AVX3 && HWY_TARGET != HWY_AVX3_DL
-  y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), three_half));
-#endif
+template <class D>
+HWY_INLINE VecF<D> Norm2(const Quat4<D>& q) {
+  return hn::MulAdd(
+      q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
+}
+
+/// 1/sqrt(x) for normal x > 0: the hardware estimate and kSteps of
+/// y' = y (1.5 - 0.5 x y^2).
+template <int kSteps = kNewtonSteps, class D>
+HWY_INLINE VecF<D> RSqrt(D d, VecF<D> x) {
+  VecF<D> y = hn::ApproximateReciprocalSqrt(x);
+  const VecF<D> hx = hn::Mul(hn::Set(d, 0.5f), x);
+  for (int k = 0; k < kSteps; ++k)
+    y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), hn::Set(d, 1.5f)));
   return y;
 }
 
-/// 1/x from the hardware estimate and Newton steps (y' = y (2 - x y)).
-HWY_INLINE V Recip(D d, V x) {
-  V y = hn::ApproximateReciprocal(x);
-  const V two = hn::Set(d, 2.0f);
-  y = hn::Mul(y, hn::NegMulAdd(x, y, two));
-#if HWY_TARGET != HWY_AVX3 && HWY_TARGET != HWY_AVX3_DL
-  y = hn::Mul(y, hn::NegMulAdd(x, y, two));
-#endif
+/// 1/sqrt(x) to the float's precision: where it places a boundary.
+template <class D>
+HWY_INLINE VecF<D> RSqrtPrecise(D d, VecF<D> x) {
+  return RSqrt<kPreciseNewtonSteps>(d, x);
+}
+
+/// 1/x for normal x: the hardware estimate and kNewtonSteps of
+/// y' = y (2 - x y).
+template <class D>
+HWY_INLINE VecF<D> Recip(D d, VecF<D> x) {
+  VecF<D> y = hn::ApproximateReciprocal(x);
+  for (int k = 0; k < kNewtonSteps; ++k)
+    y = hn::Mul(y, hn::NegMulAdd(x, y, hn::Set(d, 2.0f)));
   return y;
 }
 
 /// sqrt(x) = x / sqrt(x) for x >= 0, without the (slow) square-root unit;
 /// exact 0 at 0, and below FLT_MIN off by a negligible amount.
-HWY_INLINE V SqrtFast(D d, V x) {
+template <class D>
+HWY_INLINE VecF<D> SqrtFast(D d, VecF<D> x) {
   return hn::Mul(x, RSqrt(d, hn::Max(x, hn::Set(d, 1.17549435e-38f))));
 }
 
-/// atan2(y, x) for y >= 0 via Highway's atan on [0, 1].
-HWY_INLINE V Atan2Pos(D d, V y, V x) {
-  const V ax = hn::Abs(x);
-  const V mx = hn::Max(ax, y), mn = hn::Min(ax, y);
-  const V ratio = hn::Min(
+/// atan2(y, x) for y >= 0 via Highway's atan on [0, 1] (the excess angles
+/// only).
+template <class D>
+HWY_INLINE VecF<D> Atan2Pos(D d, VecF<D> y, VecF<D> x) {
+  const VecF<D> ax = hn::Abs(x);
+  const VecF<D> mx = hn::Max(ax, y), mn = hn::Min(ax, y);
+  const VecF<D> ratio = hn::Min(
       hn::Mul(mn, Recip(d, hn::Max(mx, hn::Set(d, 1e-37f)))), hn::Set(d, 1.0f));
-  V r = hn::Atan(d, ratio);
+  VecF<D> r = hn::Atan(d, ratio);
   r = hn::IfThenElse(hn::Gt(y, ax), hn::Sub(hn::Set(d, 1.5707963267948966f), r),
                      r);
   r = hn::IfThenElse(hn::Lt(x, hn::Zero(d)),
@@ -143,11 +173,13 @@ HWY_INLINE V Atan2Pos(D d, V y, V x) {
 /// sin(f/2) and cos(f/2) for f in [0, pi], each to about an ulp: x = f/2 in
 /// [0, pi/2] is folded to y = min(x, pi/2 - x) in [0, pi/4] (pi/2 in two
 /// parts, so y is exact), where Taylor polynomials through y^11 and y^10 are
-/// within 2e-10; the two swap back where x > pi/4. No cancellation near
-/// f = pi, where the clamp's 1 + cos f is small.
-HWY_INLINE void SinCosHalf(D d, V f, V& s, V& c) {
+/// within 2e-10; the two swap back where x > pi/4. No cancellation anywhere
+/// in [0, pi]: the ellipse's verdict and its clamped swing both use them.
+template <class D>
+HWY_INLINE void SinCosHalf(D d, VecF<D> f, VecF<D>& s, VecF<D>& c) {
+  using V = VecF<D>;
   const V x = hn::Mul(f, hn::Set(d, 0.5f));
-  const M upper = hn::Gt(x, hn::Set(d, 0.78539816339744831f));
+  const MaskF<D> upper = hn::Gt(x, hn::Set(d, 0.78539816339744831f));
   const V folded = hn::Add(hn::Sub(hn::Set(d, 1.5707963705062866f), x),
                            hn::Set(d, -4.3711388286737929e-8f));
   const V y = hn::IfThenElse(upper, folded, x);
@@ -168,59 +200,24 @@ HWY_INLINE void SinCosHalf(D d, V f, V& s, V& c) {
   c = hn::IfThenElse(upper, sy, cy);
 }
 
-/// Tables of at most this many vectors are read with in-register lookups.
-constexpr size_t kMaxTableVectors = 8;
+// ---------------------------------------------------------------------------
+// Per-joint parameters and table reads.
 
-/// t[local] per lane from `ntab` consecutive vectors at t (local in
-/// [0, ntab Lanes)): one in-register permutation per vector, no gather; on
-/// AVX-512 one two-table permutation (vpermi2ps, 32 entries) per pair.
-HWY_INLINE V TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
-                         VI local) {
-  const DI di;
-  const size_t N = hn::Lanes(d);
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-  // The permutation reads the low 5 bits of `local`: bit 4 picks the table.
-  const auto pair = [&](size_t k) {
-    return V{_mm512_permutex2var_ps(hn::LoadU(d, t + k * N).raw, local.raw,
-                                    hn::LoadU(d, t + (k + 1) * N).raw)};
-  };
-  if (ntab >= 2) {
-    V r = pair(0);
-    for (size_t k = 2; k < ntab; k += 2) {
-      const V part = k + 1 < ntab
-                         ? pair(k)
-                         : V{_mm512_permutexvar_ps(
-                               local.raw, hn::LoadU(d, t + k * N).raw)};
-      const M upper = hn::RebindMask(
-          d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
-      r = hn::IfThenElse(upper, part, r);
-    }
-    return r;
-  }
-#endif
-  const auto ix = hn::IndicesFromVec(
-      d, hn::And(local, hn::Set(di, static_cast<int32_t>(N - 1))));
-  V r = hn::TableLookupLanes(hn::LoadU(d, t), ix);
-  for (size_t k = 1; k < ntab; ++k) {
-    const M upper = hn::RebindMask(
-        d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
-    r = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, t + k * N), ix),
-                       r);
-  }
-  return r;
-}
-
-/// Loads one per-joint parameter: broadcast when every lane has the same
-/// joint; otherwise lane l holds joint j0 + l (mod J), one unaligned load
-/// from the wrap-around copies (compiled_data.h).
-template <bool kUniform>
+/// One per-joint parameter for every lane: broadcast when every lane has the
+/// same joint; otherwise lane l holds joint j0 + l (mod J), one unaligned
+/// load from the wrap-around copies (compiled_data.h).
+template <class D, bool kUniform>
 struct Params {
-  D d;
-  DI di;
   int32_t j0;
-  HWY_INLINE V F(const AlignedVector<float>& a) const {
-    if constexpr (kUniform) return hn::Set(d, a[j0]);
-    return hn::LoadU(d, a.data() + j0);  // lane l: joint j0 + l (mod J)
+  HWY_INLINE VecF<D> F(const AlignedVector<float>& a) const {
+    if constexpr (kUniform) return hn::Set(D(), a[j0]);
+    return hn::LoadU(D(), a.data() + j0);  // lane l: joint j0 + l (mod J)
+  }
+  HWY_INLINE hn::Vec<hn::RebindToSigned<D>> I(
+      const AlignedVector<int32_t>& a) const {
+    const hn::RebindToSigned<D> di;
+    if constexpr (kUniform) return hn::Set(di, a[j0]);
+    return hn::LoadU(di, a.data() + j0);
   }
   /// Which parts of the kernel this vector needs: with one joint in every
   /// lane, just that joint's swing kind and frames; otherwise the set's.
@@ -232,11 +229,323 @@ struct Params {
     if constexpr (kUniform) return cd.joints.swing_kind[j0] == kind;
     return kind == kSwingPolygon ? cd.any_polygon : cd.any_ellipse;
   }
-  HWY_INLINE VI I(const AlignedVector<int32_t>& a) const {
-    if constexpr (kUniform) return hn::Set(di, a[j0]);
-    return hn::LoadU(di, a.data() + j0);
+  /// Lanes of this kind (all or none when uniform).
+  HWY_INLINE MaskF<D> IsKind(const CompiledData& cd, int32_t kind) const {
+    const D d;
+    const hn::RebindToSigned<D> di;
+    if constexpr (kUniform) return hn::FirstN(d, hn::Lanes(d));
+    return hn::RebindMask(d,
+                          hn::Eq(I(cd.joints.swing_kind), hn::Set(di, kind)));
   }
 };
+
+/// Tables of at most this many full vectors are read with in-register
+/// lookups.
+constexpr size_t kMaxTableVectors = 8;
+
+/// t[local] per lane from `ntab` consecutive full vectors at t (local in
+/// [0, ntab Lanes)): one in-register permutation per vector, no gather (a
+/// gather costs about a cycle per lane); on AVX-512 one two-table
+/// permutation (vpermi2ps, 32 entries) per pair.
+template <class D>
+HWY_INLINE VecF<D> TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
+                               hn::Vec<hn::RebindToSigned<D>> local) {
+  using V = VecF<D>;
+  const hn::RebindToSigned<D> di;
+  const size_t N = hn::Lanes(d);
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  if constexpr (hn::MaxLanes(D()) == 16) {
+    // The permutation reads the low 5 bits of `local`: bit 4 picks the table.
+    const auto pair = [&](size_t k) {
+      return V{_mm512_permutex2var_ps(hn::LoadU(d, t + k * N).raw, local.raw,
+                                      hn::LoadU(d, t + (k + 1) * N).raw)};
+    };
+    if (ntab >= 2) {
+      V r = pair(0);
+      for (size_t k = 2; k < ntab; k += 2) {
+        const V part = k + 1 < ntab
+                           ? pair(k)
+                           : V{_mm512_permutexvar_ps(
+                                 local.raw, hn::LoadU(d, t + k * N).raw)};
+        const MaskF<D> upper = hn::RebindMask(
+            d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
+        r = hn::IfThenElse(upper, part, r);
+      }
+      return r;
+    }
+  }
+#endif
+  const auto ix = hn::IndicesFromVec(
+      d, hn::And(local, hn::Set(di, static_cast<int32_t>(N - 1))));
+  V r = hn::TableLookupLanes(hn::LoadU(d, t), ix);
+  for (size_t k = 1; k < ntab; ++k) {
+    const MaskF<D> upper = hn::RebindMask(
+        d, hn::Gt(local, hn::Set(di, static_cast<int32_t>(k * N) - 1)));
+    r = hn::IfThenElse(upper, hn::TableLookupLanes(hn::LoadU(d, t + k * N), ix),
+                       r);
+  }
+  return r;
+}
+
+/// The great-circle normal n of the polygon edge whose azimuth sector holds
+/// h (step 5 of the method): the pseudo-angle of h (pseudo_angle.h, no
+/// atan) picks a bin, the bin its first edge; one cross-product test per
+/// vertex the bin holds steps on (vh_(e+1) x h >= 0: h is past the edge's
+/// end). One joint in every lane of a full vector: its tables are read by
+/// permutation when they fit in kMaxTableVectors vectors; otherwise gathers.
+template <class D, bool kUniform>
+HWY_INLINE void PolygonSector(const CompiledData& cd,
+                              const Params<D, kUniform>& p, VecF<D> hx,
+                              VecF<D> hy, VecF<D>& nx, VecF<D>& ny,
+                              VecF<D>& nz) {
+  using V = VecF<D>;
+  const D d;
+  const hn::RebindToSigned<D> di;
+  const JointTable& jt = cd.joints;
+  const V zero = hn::Zero(d), two = hn::Set(d, 2.0f);
+  const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
+  const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
+  const V pr = hn::Mul(hy, Recip(d, den));
+  const V pa = hn::IfThenElse(
+      hn::Lt(hx, zero), hn::Sub(two, pr),
+      hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
+  auto bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
+  bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
+  // Read by permutation: one joint in the full vector's lanes.
+  constexpr bool kFull =
+      kUniform && hn::MaxLanes(D()) == hn::MaxLanes(hn::ScalableTag<float>());
+  size_t nbins = 0, ntab = 0;
+  if constexpr (kFull) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    // A joint's bins (a power of two >= 64) of at most kMaxTableVectors
+    // vectors, as its edges.
+    const size_t count = static_cast<size_t>(jt.bin_last[p.j0]) + 1;
+    if (count <= kMaxTableVectors * hn::Lanes(d)) nbins = count / hn::Lanes(d);
+#endif
+    const size_t span = static_cast<size_t>(jt.edge_span[p.j0]);
+    if (span <= kMaxTableVectors * hn::Lanes(d))
+      ntab = (span + hn::Lanes(d) - 1) / hn::Lanes(d);
+  }
+  hn::Vec<hn::RebindToSigned<D>> e;
+  if (nbins != 0) {
+    const float* bt =
+        reinterpret_cast<const float*>(cd.bins.data() + jt.bin_offset[p.j0]);
+    e = hn::BitCast(di, TableLookup(d, bt, nbins, bin));
+  } else {
+    e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+  }
+  const EdgeTable& et = cd.edges;
+  const auto step_on = [&](V ex, V ey) {
+    const MaskF<D> past = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
+    e = hn::Add(e,
+                hn::IfThenElseZero(hn::RebindMask(di, past), hn::Set(di, 1)));
+  };
+  if (ntab != 0) {
+    const int32_t base = jt.edge_base[p.j0];
+    e = hn::Sub(e, hn::Set(di, base));
+    for (int32_t k = 0; k < cd.max_walk; ++k) {
+      step_on(TableLookup(d, et.ex.data() + base, ntab, e),
+              TableLookup(d, et.ey.data() + base, ntab, e));
+    }
+    nx = TableLookup(d, et.nx.data() + base, ntab, e);
+    ny = TableLookup(d, et.ny.data() + base, ntab, e);
+    nz = TableLookup(d, et.nz.data() + base, ntab, e);
+  } else {
+    for (int32_t k = 0; k < cd.max_walk; ++k) {
+      step_on(hn::GatherIndex(d, et.ex.data(), e),
+              hn::GatherIndex(d, et.ey.data(), e));
+    }
+    nx = hn::GatherIndex(d, et.nx.data(), e);
+    ny = hn::GatherIndex(d, et.ny.data(), e);
+    nz = hn::GatherIndex(d, et.nz.data(), e);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// The steps of the method, per lane.
+
+/// Step 1, hygiene. True when every lane is within kNormTolerance of unit
+/// norm (NaN and infinities are not): q then goes on as given. Otherwise
+/// each lane is scaled by its largest component (so that huge components do
+/// not overflow) and normalized; `invalid` lanes (non-finite, or |q| <
+/// kMinNorm) become identity, `renorm` lanes are those more than
+/// kNormTolerance from unit.
+template <class D>
+HWY_INLINE bool CheckInput(D d, Quat4<D>& q, MaskF<D>& invalid,
+                           MaskF<D>& renorm) {
+  using V = VecF<D>;
+  const V n2 = Norm2(q);
+  // ||q| - 1| <= tol  <=>  (1 - tol)^2 <= |q|^2 <= (1 + tol)^2.
+  const V lo = hn::Set(d, (1.0f - kNormTolerance) * (1.0f - kNormTolerance));
+  const V hi = hn::Set(d, (1.0f + kNormTolerance) * (1.0f + kNormTolerance));
+  if (HWY_LIKELY(hn::AllTrue(d, hn::And(hn::Ge(n2, lo), hn::Le(n2, hi))))) {
+    invalid = renorm = hn::FirstN(d, 0);
+    return true;
+  }
+  const V one = hn::Set(d, 1.0f);
+  const MaskF<D> finite =
+      hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
+              hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
+  const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
+                      hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
+  const V safe_m =
+      hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
+  const V inv_m = hn::Div(one, safe_m);
+  Quat4<D> u{hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m),
+             hn::Mul(q.w, inv_m)};
+  const V nrm_scaled = hn::Sqrt(Norm2(u));
+  const V norm = hn::Mul(nrm_scaled, safe_m);
+  invalid =
+      hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
+  renorm = hn::AndNot(
+      invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)), hn::Set(d, kNormTolerance)));
+  const V inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
+  q.x = hn::IfThenZeroElse(invalid, hn::Mul(u.x, inv_n));
+  q.y = hn::IfThenZeroElse(invalid, hn::Mul(u.y, inv_n));
+  q.z = hn::IfThenZeroElse(invalid, hn::Mul(u.z, inv_n));
+  q.w = hn::IfThenElse(invalid, one, hn::Mul(u.w, inv_n));
+  return false;
+}
+
+/// Step 2: q_c = P^-1 q C (P, C: the joint's unit frames), in the hemisphere
+/// w > 0, or w = 0 and z >= 0.
+template <class D>
+HWY_INLINE Quat4<D> ToConstraintFrame(D d, const Quat4<D>& q, const Quat4<D>* P,
+                                      const Quat4<D>* C) {
+  Quat4<D> qc = P != nullptr ? QMul(QMul(Conj(*P), q), *C) : q;
+  const VecF<D> zero = hn::Zero(d);
+  const MaskF<D> flip = hn::Or(hn::Lt(qc.w, zero),
+                               hn::And(hn::Eq(qc.w, zero), hn::Lt(qc.z, zero)));
+  const VecF<D> sign = hn::IfThenElseZero(flip, hn::Set(d, -0.0f));
+  return {hn::Xor(qc.x, sign), hn::Xor(qc.y, sign), hn::Xor(qc.z, sign),
+          hn::Xor(qc.w, sign)};
+}
+
+/// The twist verdict. (t_z, t_w) is the twist (sin(t/2), cos(t/2)) up to a
+/// positive scale, t_w >= 0, so h = t/2 is in [-90, 90] degrees; the range's
+/// ends come as (sin, cos) of their halves (min_z, min_w), (max_z, max_w).
+/// h >= h_min  <=>  sin(h - h_min) = t_z min_w - t_w min_z >= 0, and
+/// h <= h_max  <=>  sin(h_max - h) = max_z t_w - max_w t_z >= 0: no atan,
+/// scale-free, well conditioned even near t = 180, which (t_w = 0) is also
+/// -180: inside a range that starts at -180 (`at_neg180` > 0).
+template <class D>
+HWY_INLINE MaskF<D> TwistInside(D d, VecF<D> tz, VecF<D> tw, VecF<D> min_z,
+                                VecF<D> min_w, VecF<D> max_z, VecF<D> max_w,
+                                VecF<D> at_neg180) {
+  const VecF<D> zero = hn::Zero(d);
+  return hn::Or(
+      hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
+              hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero)),
+      hn::And(hn::Eq(tw, zero), hn::Gt(at_neg180, zero)));
+}
+
+/// The polygon verdict: a' is inside iff a' . n >= 0, n the great-circle
+/// normal of the edge whose sector holds a' (Liu & Prakash's spherical
+/// polygon). With a'/2 = (h, az_half), az_half = (s^2 - r^2)/2 (the swing
+/// quaternion's form of the 2c(s_y n_x - s_x n_y) + (c^2 - r^2) n_z):
+/// the sign of a polynomial in q, no square root, no division.
+template <class D>
+HWY_INLINE MaskF<D> PolygonInside(D d, VecF<D> hx, VecF<D> hy, VecF<D> az_half,
+                                  VecF<D> nx, VecF<D> ny, VecF<D> nz) {
+  return hn::Ge(hn::MulAdd(hx, nx, hn::MulAdd(hy, ny, hn::Mul(az_half, nz))),
+                hn::Zero(d));
+}
+
+/// The polygon's boundary on the meridian of unit azimuth u = h/|h|, as the
+/// half-angle swing that takes z there: its polar angle f solves
+/// sin f (n_xy . u) + cos f n_z = 0, i.e. with b = n_xy . u and
+/// dd = sqrt(b^2 + n_z^2), tan(f/2) = (b + dd) / n_z = n_z / (dd - b).
+/// Returns tan(f/2) = k1 / k2 in the form without cancellation (b >= 0:
+/// the first). n_z > 0: +z is inside every polygon.
+template <class D>
+HWY_INLINE void PolygonBoundary(D d, VecF<D> ux, VecF<D> uy, VecF<D> nx,
+                                VecF<D> ny, VecF<D> nz, VecF<D>& k1,
+                                VecF<D>& k2) {
+  const VecF<D> b = hn::MulAdd(nx, ux, hn::Mul(ny, uy));
+  const VecF<D> dd2 = hn::MulAdd(b, b, hn::Mul(nz, nz));
+  const VecF<D> dd = hn::Mul(dd2, RSqrtPrecise(d, dd2));
+  const MaskF<D> ahead = hn::Ge(b, hn::Zero(d));
+  k1 = hn::IfThenElse(ahead, hn::Add(b, dd), nz);
+  k2 = hn::IfThenElse(ahead, nz, hn::Sub(dd, b));
+}
+
+/// The ellipse verdict (half angles a, b about x and y): the boundary's polar
+/// angle at the azimuth u = h/|h| is f = (u_x^2 / a^2 + u_y^2 / b^2)^-1/2,
+/// and a' is inside iff psi <= f, psi = 2 atan2(r, s) its polar angle:
+/// tan(psi/2) = r/s <= tan(f/2)  <=>  r^2 cos^2(f/2) <= s^2 sin^2(f/2), with
+/// SinCosHalf; no atan, no square root of r or s. The boundary's half-angle
+/// swing is then (k1, k2) = (sin(f/2), cos(f/2)).
+template <class D>
+HWY_INLINE MaskF<D> EllipseInside(D d, VecF<D> ux, VecF<D> uy, VecF<D> r2,
+                                  VecF<D> s2, VecF<D> inv_a2, VecF<D> inv_b2,
+                                  VecF<D>& k1, VecF<D>& k2) {
+  const VecF<D> qe =
+      hn::MulAdd(hn::Mul(ux, ux), inv_a2, hn::Mul(hn::Mul(uy, uy), inv_b2));
+  // Lanes of other kinds have qe = 0: any f.
+  const VecF<D> f = RSqrtPrecise(
+      d, hn::IfThenElse(hn::Eq(qe, hn::Zero(d)), hn::Set(d, 1.0f), qe));
+  SinCosHalf(d, f, k1, k2);
+  return hn::Le(hn::Mul(r2, hn::Mul(k2, k2)), hn::Mul(s2, hn::Mul(k1, k1)));
+}
+
+/// The azimuth of h as a unit vector ((1, 0) where h ~ 0: a' at a pole,
+/// where no azimuth is needed; below 1e-36 the reciprocal square-root
+/// estimate of a denormal is not finite).
+template <class D>
+HWY_INLINE void UnitAzimuth(D d, VecF<D> hx, VecF<D> hy, VecF<D>& ux,
+                            VecF<D>& uy) {
+  const VecF<D> h2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
+  const MaskF<D> flat = hn::Lt(h2, hn::Set(d, 1e-36f));
+  const VecF<D> inv =
+      RSqrtPrecise(d, hn::IfThenElse(flat, hn::Set(d, 1.0f), h2));
+  ux = hn::IfThenElse(flat, hn::Set(d, 1.0f), hn::Mul(hx, inv));
+  uy = hn::IfThenZeroElse(flat, hn::Mul(hy, inv));
+}
+
+/// The clamped swing: the boundary's half-angle swing (k1 u_perp, k2),
+/// u_perp = z x u = (-u_y, u_x) (tan(f/2) = k1 / k2), turned kInwardBias
+/// toward z about the same axis, i.e. (k1, k2) rotated by -kInwardBias/2:
+/// the limit is star-shaped about z, so the meridian inside the boundary is
+/// inside, and the rounding of the output cannot leave it outside. Returns
+/// (x, y, w) of the swing up to scale (z = 0). The one place the clamp's
+/// formula lives, with PolygonBoundary and EllipseInside's (k1, k2).
+template <class D>
+HWY_INLINE void ClampSwing(D d, VecF<D> ux, VecF<D> uy, VecF<D> k1, VecF<D> k2,
+                           VecF<D>& sx, VecF<D>& sy, VecF<D>& sw) {
+  const VecF<D> sb = hn::Set(d, 0.5f * kInwardBias);  // sin(b/2)
+  const VecF<D> k1b = hn::NegMulAdd(k2, sb, k1);
+  sw = hn::MulAdd(k1, sb, k2);
+  sx = hn::Neg(hn::Mul(k1b, uy));
+  sy = hn::Mul(k1b, ux);
+}
+
+/// Step 6: the rotation swing' twist' with swing' = (sx, sy, 0, sw) and
+/// twist' = (0, 0, tz, tw), both up to scale, normalized by one reciprocal
+/// square root of |swing'|^2 |twist'|^2, out of the constraint frame
+/// (P q_c' C^-1) and into the hemisphere of `q`.
+template <class D>
+HWY_INLINE Quat4<D> ClampedRotation(D d, VecF<D> sx, VecF<D> sy, VecF<D> sw,
+                                    VecF<D> tz, VecF<D> tw, const Quat4<D>* P,
+                                    const Quat4<D>* C, const Quat4<D>& q) {
+  Quat4<D> r{hn::MulAdd(sx, tw, hn::Mul(sy, tz)),
+             hn::MulSub(sy, tw, hn::Mul(sx, tz)), hn::Mul(sw, tz),
+             hn::Mul(sw, tw)};
+  const VecF<D> n2 =
+      hn::Mul(hn::MulAdd(sx, sx, hn::MulAdd(sy, sy, hn::Mul(sw, sw))),
+              hn::MulAdd(tz, tz, hn::Mul(tw, tw)));
+  if (P != nullptr) r = QMul(QMul(*P, r), Conj(*C));
+  // The input's hemisphere: the scale takes the sign of r . q.
+  const VecF<D> dq = hn::MulAdd(
+      r.x, q.x, hn::MulAdd(r.y, q.y, hn::MulAdd(r.z, q.z, hn::Mul(r.w, q.w))));
+  const VecF<D> scale = hn::Xor(
+      RSqrt(d, n2), hn::And(dq, hn::BitCast(d, hn::Set(hn::RebindToSigned<D>(),
+                                                       int32_t{INT32_MIN}))));
+  return {hn::Mul(r.x, scale), hn::Mul(r.y, scale), hn::Mul(r.z, scale),
+          hn::Mul(r.w, scale)};
+}
+
+// ---------------------------------------------------------------------------
+// The stages one vector goes through, and where its results go.
 
 /// Which outputs a call asks for, fixed at compile time for the two common
 /// calls so that their loops carry no test of the other outputs: status only
@@ -259,352 +568,218 @@ struct ContiguousSink {
     if constexpr (kMode == kAny) return outp->clamped != nullptr;
     return kMode == kClampOnly;
   }
-  HWY_INLINE void Status(VI bits) const {
-    const hn::Rebind<uint8_t, DI> du8;
+  template <class D>
+  HWY_INLINE void Status(D d, hn::Vec<hn::RebindToSigned<D>> bits) const {
+    const hn::Rebind<uint8_t, D> du8;
     hn::StoreU(hn::DemoteTo(du8, bits), du8, outp->status + offset);
   }
-  HWY_INLINE void SwingExcess(V v) const {
-    hn::StoreU(v, D(), outp->swing_excess + offset);
+  template <class D>
+  HWY_INLINE void SwingExcess(D d, VecF<D> v) const {
+    hn::StoreU(v, d, outp->swing_excess + offset);
   }
-  HWY_INLINE void TwistExcess(V v) const {
-    hn::StoreU(v, D(), outp->twist_excess + offset);
+  template <class D>
+  HWY_INLINE void TwistExcess(D d, VecF<D> v) const {
+    hn::StoreU(v, d, outp->twist_excess + offset);
   }
-  HWY_INLINE void Clamped(const Quat4& q) const {
-    hn::StoreInterleaved4(q.x, q.y, q.z, q.w, D(), outp->clamped + 4 * offset);
+  template <class D>
+  HWY_INLINE void Clamped(D d, const Quat4<D>& q) const {
+    hn::StoreInterleaved4(q.x, q.y, q.z, q.w, d, outp->clamped + 4 * offset);
   }
 };
 
 /// The values one vector carries from stage to stage. The kernel runs each
 /// stage over a block of vectors before the next (EvaluateBlock), so that the
 /// long dependency chains of one vector (reciprocal square roots, then the
-/// three dependent table lookups of a polygon) overlap with those of the
-/// others instead of stalling the core.
+/// dependent table lookups of a polygon) overlap with those of the others
+/// instead of stalling the core.
+template <class D>
 struct State {
-  Quat4 q_raw;  ///< the input as given
-  Quat4 qin;    ///< normalized (identity where invalid)
-  Quat4 qc;     ///< in the constraint frame, w >= 0
-  M invalid, renorm;
-  V s, r2;   ///< |(z, w)| and |(x, y)|^2 of q_c
-  V tz, tw;  ///< the twist quaternion (z, w)
-  M twist_out;
-  V hx, hy;        ///< meridian direction of a' (h, or (y, -x) at a half turn)
-  V ax2, ay2, az;  ///< a'
-  M swing_out;
-  V cx, cy, cz;  ///< the swing clamp point
-  V swing_excess_deg;
+  Quat4<D> q_raw;  ///< the input as given
+  Quat4<D> q;      ///< q_raw, or normalized (identity where invalid)
+  bool plain;      ///< every lane within kNormTolerance of unit: q = q_raw
+  MaskF<D> invalid, renorm;
+  VecF<D> s2, r2;  ///< z^2 + w^2 and x^2 + y^2 of q_c
+  VecF<D> tz, tw;  ///< the twist (0, 0, t_z, t_w) up to scale
+  /// The meridian's direction h (a' = (2h, s^2 - r^2) up to scale); at a
+  /// half turn, where a' = -z has none, (y, -x) from the swing axis.
+  VecF<D> hx, hy;
+  MaskF<D> half_turn;  ///< s^2 < kHalfTurnS2: h is (y, -x), a' is -z
+  VecF<D> sw_in;       ///< w of the input's swing (-h_y, h_x, 0, sw_in)
+  MaskF<D> twist_out, swing_out;
+  VecF<D> ux, uy;  ///< the clamped swing's azimuth (unit)
+  VecF<D> k1, k2;  ///< its boundary's half angle: tan(f/2) = k1 / k2
+  VecF<D> swing_excess_deg;
 };
 
 /// Stage 1: hygiene, the constraint frame, the twist verdict and a'.
-template <bool kUniform>
-HWY_INLINE void StageInput(const CompiledData& cd, const Params<kUniform>& p,
-                           Quat4 q, State& st) {
+template <class D, bool kUniform>
+HWY_INLINE void StageInput(const CompiledData& cd, const Params<D, kUniform>& p,
+                           const Quat4<D>& q, State<D>& st) {
+  using V = VecF<D>;
   const D d;
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
   const JointTable& jt = cd.joints;
-
-  // 1. Hygiene. Fast path: every lane finite with a norm^2 far from
-  // overflow and underflow; otherwise scale by the largest component first.
   st.q_raw = q;
-  V n2 = hn::MulAdd(
-      q.x, q.x, hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
-  M invalid, renorm;
-  V inv_n;    // 1 / |q|, 1 where invalid
-  Quat4 qin;  // the normalized input (identity where invalid)
-  const M plain = hn::And(hn::Gt(n2, hn::Set(d, kMinNorm * kMinNorm)),
-                          hn::Lt(n2, hn::Set(d, 1e30f)));
-  if (HWY_LIKELY(hn::AllTrue(d, plain))) {
-    invalid = hn::Not(plain);  // all false
-    inv_n = RSqrt(d, n2);
-    // ||q| - 1| > tol  <=>  |n2 - 1| > tol (2 + tol) for n2 > 0, |q| =
-    // sqrt(n2).
-    const V lo = hn::Set(d, (1.0f - kNormTolerance) * (1.0f - kNormTolerance));
-    const V hi = hn::Set(d, (1.0f + kNormTolerance) * (1.0f + kNormTolerance));
-    renorm = hn::Or(hn::Lt(n2, lo), hn::Gt(n2, hi));
-    qin = {hn::Mul(q.x, inv_n), hn::Mul(q.y, inv_n), hn::Mul(q.z, inv_n),
-           hn::Mul(q.w, inv_n)};
-  } else {
-    const M finite = hn::And(hn::And(hn::IsFinite(q.x), hn::IsFinite(q.y)),
-                             hn::And(hn::IsFinite(q.z), hn::IsFinite(q.w)));
-    const V m = hn::Max(hn::Max(hn::Abs(q.x), hn::Abs(q.y)),
-                        hn::Max(hn::Abs(q.z), hn::Abs(q.w)));
-    const V safe_m =
-        hn::IfThenElse(hn::And(finite, hn::Ge(m, hn::Set(d, 1e-30f))), m, one);
-    const V inv_m = hn::Div(one, safe_m);
-    q = {hn::Mul(q.x, inv_m), hn::Mul(q.y, inv_m), hn::Mul(q.z, inv_m),
-         hn::Mul(q.w, inv_m)};
-    n2 = hn::MulAdd(
-        q.x, q.x,
-        hn::MulAdd(q.y, q.y, hn::MulAdd(q.z, q.z, hn::Mul(q.w, q.w))));
-    const V nrm_scaled = hn::Sqrt(n2);
-    const V norm = hn::Mul(nrm_scaled, safe_m);
-    invalid =
-        hn::Or(hn::Not(finite), hn::Not(hn::Ge(norm, hn::Set(d, kMinNorm))));
-    renorm = hn::AndNot(invalid, hn::Gt(hn::Abs(hn::Sub(norm, one)),
-                                        hn::Set(d, kNormTolerance)));
-    inv_n = hn::Div(one, hn::IfThenElse(invalid, one, nrm_scaled));
-    qin.x = hn::IfThenZeroElse(invalid, hn::Mul(q.x, inv_n));
-    qin.y = hn::IfThenZeroElse(invalid, hn::Mul(q.y, inv_n));
-    qin.z = hn::IfThenZeroElse(invalid, hn::Mul(q.z, inv_n));
-    qin.w = hn::IfThenElse(invalid, one, hn::Mul(q.w, inv_n));
-  }
-  st.qin = qin;
-  st.invalid = invalid;
-  st.renorm = renorm;
-
-  // 2. Into the constraint frame.
-  Quat4 qc = qin;
+  st.q = q;
+  st.plain = CheckInput(d, st.q, st.invalid, st.renorm);
+  Quat4<D> qc;
   if (p.NeedsFrames(cd)) {
-    const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
-    const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
-    qc = QMul(QMul(Conj(P), qin), C);
+    const Quat4<D> P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
+    const Quat4<D> C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+    qc = ToConstraintFrame(d, st.q, &P, &C);
+  } else {
+    qc = ToConstraintFrame<D>(d, st.q, nullptr, nullptr);
   }
-  const M flip = hn::Or(hn::Lt(qc.w, zero),
-                        hn::And(hn::Eq(qc.w, zero), hn::Lt(qc.z, zero)));
-  const V sign = hn::IfThenElseZero(flip, hn::Set(d, -0.0f));
-  qc = {hn::Xor(qc.x, sign), hn::Xor(qc.y, sign), hn::Xor(qc.z, sign),
-        hn::Xor(qc.w, sign)};
-  st.qc = qc;
-
-  // 3. Twist.
-  const V s2 = hn::MulAdd(qc.z, qc.z, hn::Mul(qc.w, qc.w));
-  const M degenerate = hn::Lt(s2, hn::Set(d, 1e-36f));
-  const V inv_s = RSqrt(d, hn::IfThenElse(degenerate, one, s2));
-  const V tz = hn::IfThenZeroElse(degenerate, hn::Mul(qc.z, inv_s));
-  const V tw = hn::IfThenElse(degenerate, one, hn::Mul(qc.w, inv_s));
-  // h = t/2 in [-90, 90]: h >= h_min <=> sin(h - h_min) >= 0 and
-  // h <= h_max <=> sin(h_max - h) >= 0; well conditioned even near t = 180.
-  const V min_z = p.F(jt.min_z), min_w = p.F(jt.min_w);
-  const V max_z = p.F(jt.max_z), max_w = p.F(jt.max_w);
-  // t = 180 (t_w = 0) is also -180: inside a range that starts at -180.
-  const M twist_in =
-      hn::Or(hn::And(hn::Ge(hn::MulSub(tz, min_w, hn::Mul(tw, min_z)), zero),
-                     hn::Ge(hn::MulSub(max_z, tw, hn::Mul(max_w, tz)), zero)),
-             hn::And(hn::Eq(tw, zero), hn::Gt(p.F(jt.min_at_neg180), zero)));
-  st.twist_out = hn::AndNot(invalid, hn::Not(twist_in));
-  st.s = hn::Mul(s2, inv_s);
-  st.tz = tz;
-  st.tw = tw;
-
-  // 4. Swing direction a' = (2h, az).
-  const V r2 = hn::MulAdd(qc.x, qc.x, hn::Mul(qc.y, qc.y));
-  V hx = hn::MulAdd(qc.x, qc.z, hn::Mul(qc.w, qc.y));
-  V hy = hn::MulSub(qc.y, qc.z, hn::Mul(qc.w, qc.x));
-  st.r2 = r2;
-  st.az = hn::Sub(s2, r2);
-  st.ax2 = hn::Mul(two, hx);
-  st.ay2 = hn::Mul(two, hy);
+  st.s2 = hn::MulAdd(qc.z, qc.z, hn::Mul(qc.w, qc.w));
+  st.r2 = hn::MulAdd(qc.x, qc.x, hn::Mul(qc.y, qc.y));
+  const MaskF<D> half_turn = hn::Lt(st.s2, hn::Set(d, kHalfTurnS2));
+  st.half_turn = half_turn;
+  st.sw_in = hn::IfThenElse(half_turn, qc.w, st.s2);
+  st.tz = hn::IfThenZeroElse(half_turn, qc.z);
+  st.tw = hn::IfThenElse(half_turn, hn::Set(d, 1.0f), qc.w);
+  const MaskF<D> twist_in =
+      TwistInside(d, st.tz, st.tw, p.F(jt.min_z), p.F(jt.min_w), p.F(jt.max_z),
+                  p.F(jt.max_w), p.F(jt.min_at_neg180));
+  st.twist_out = hn::AndNot(st.invalid, hn::Not(twist_in));
   // h is the meridian's direction: at a half turn a' = -z has none, and the
   // swing axis (x, y) gives it, h = (y, -x).
-  st.hx = hn::IfThenElse(degenerate, qc.y, hx);
-  st.hy = hn::IfThenElse(degenerate, hn::Neg(qc.x), hy);
+  const V hx = hn::MulAdd(qc.x, qc.z, hn::Mul(qc.w, qc.y));
+  const V hy = hn::MulSub(qc.y, qc.z, hn::Mul(qc.w, qc.x));
+  st.hx = hn::IfThenElse(half_turn, qc.y, hx);
+  st.hy = hn::IfThenElse(half_turn, hn::Neg(qc.x), hy);
 }
 
-/// Stage 2: the swing verdict and the radial clamp point c (step 5), the
-/// swing excess, and NEAREST's replacement of c. `need_c`: some output
-/// (clamped rotation or excess) uses c.
-template <bool kUniform>
-HWY_INLINE void StageSwing(const CompiledData& cd, const Params<kUniform>& p,
-                           Projection proj, bool need_c, bool need_excess,
-                           State& st) {
+/// The swing excess, psi - f(alpha) for either projection (NEAREST's
+/// distance is not the product's excess): with tan(psi/2) = r/s and
+/// tan(f/2) = k1/k2, psi - f = 2 atan2(r k2 - s k1, s k2 + r k1).
+template <class D>
+HWY_INLINE VecF<D> SwingExcessDeg(D d, const State<D>& st, VecF<D> k1,
+                                  VecF<D> k2) {
+  const VecF<D> r = SqrtFast(d, st.r2), s = SqrtFast(d, st.s2);
+  const VecF<D> y = hn::Max(hn::MulSub(r, k2, hn::Mul(s, k1)), hn::Zero(d));
+  const VecF<D> x = hn::MulAdd(s, k2, hn::Mul(r, k1));
+  return hn::Mul(Atan2Pos(d, y, x), hn::Set(d, 2.0f * kRadToDeg));
+}
+
+/// NEAREST: the closest allowed direction c of every outside lane
+/// (NearestAllowedDirection, scalar, from the radial point) replaces the
+/// boundary: u = c_xy / |c_xy|, tan(f/2) = |c_xy| / (1 + c_z) =
+/// (1 - c_z) / |c_xy|.
+template <class D, bool kUniform>
+HWY_NOINLINE void NearestBoundary(const CompiledData& cd,
+                                  const Params<D, kUniform>& p, State<D>& st) {
   const D d;
-  const DI di;
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
+  HWY_ALIGN float hx[kMaxLanes], hy[kMaxLanes], az[kMaxLanes];
+  HWY_ALIGN float ux[kMaxLanes], uy[kMaxLanes], k1[kMaxLanes], k2[kMaxLanes];
+  hn::Store(st.hx, d, hx), hn::Store(st.hy, d, hy);
+  hn::Store(hn::Sub(st.s2, st.r2), d, az);
+  hn::Store(st.ux, d, ux), hn::Store(st.uy, d, uy);
+  hn::Store(st.k1, d, k1), hn::Store(st.k2, d, k2);
+  uint64_t bits = 0, half_bits = 0;
+  hn::StoreMaskBits(d, st.swing_out, reinterpret_cast<uint8_t*>(&bits));
+  hn::StoreMaskBits(d, st.half_turn, reinterpret_cast<uint8_t*>(&half_bits));
+  for (size_t l = 0; l < hn::Lanes(d); ++l) {
+    if (((bits >> l) & 1) == 0) continue;
+    const bool half = ((half_bits >> l) & 1) != 0;
+    const int32_t j =
+        kUniform ? p.j0 : static_cast<int32_t>((p.j0 + l) % cd.joint_count);
+    // a' (at a half turn -z: h is then the meridian's direction only).
+    const float a[3] = {half ? 0.0f : 2.0f * hx[l], half ? 0.0f : 2.0f * hy[l],
+                        az[l]};
+    // The radial point: polar angle f at azimuth u.
+    const float n = k1[l] * k1[l] + k2[l] * k2[l];
+    const float sf = 2.0f * k1[l] * k2[l] / n;
+    float c[3] = {sf * ux[l], sf * uy[l], (k2[l] * k2[l] - k1[l] * k1[l]) / n};
+    NearestAllowedDirection(cd, j, a, c);
+    const float rho = std::sqrt(c[0] * c[0] + c[1] * c[1]);
+    ux[l] = rho > 1e-30f ? c[0] / rho : 1.0f;
+    uy[l] = rho > 1e-30f ? c[1] / rho : 0.0f;
+    k1[l] = c[2] >= 0.0f ? rho : 1.0f - c[2];
+    k2[l] = c[2] >= 0.0f ? 1.0f + c[2] : rho;
+  }
+  st.ux = hn::Load(d, ux), st.uy = hn::Load(d, uy);
+  st.k1 = hn::Load(d, k1), st.k2 = hn::Load(d, k2);
+}
+
+/// Stage 2: the swing verdict, and where some output needs it
+/// (`need_boundary`: the clamped rotation or the excess) and some lane is
+/// outside, the boundary on h's meridian and the swing excess; NEAREST then
+/// moves the boundary to the closest allowed direction.
+template <class D, bool kUniform>
+HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
+                           Projection proj, bool need_boundary,
+                           bool need_excess, State<D>& st) {
+  using V = VecF<D>;
+  const D d;
   const JointTable& jt = cd.joints;
-  const V hx = st.hx, hy = st.hy, ax2 = st.ax2, ay2 = st.ay2, az = st.az;
-
-  M swing_in = hn::FirstN(d, Lanes(d));  // none: all inside
-  V cx = ax2, cy = ay2, cz = az;
-
-  const VI kind = p.I(jt.swing_kind);
-  if (p.NeedsKind(cd, kSwingPolygon)) {
-    const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
-    const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
-    const V pr = hn::Mul(hy, Recip(d, den));
-    const V pa = hn::IfThenElse(
-        hn::Lt(hx, zero), hn::Sub(two, pr),
-        hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
-    VI bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
-    bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
-    // With AVX-512, one joint's bins (a power of two >= 64 entries) of at
-    // most kMaxTableVectors vectors are read by permutation, as its edges.
-    size_t nbins = 0;
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-    if constexpr (kUniform) {
-      const size_t count = static_cast<size_t>(jt.bin_last[p.j0]) + 1;
-      if (count <= kMaxTableVectors * Lanes(d)) nbins = count / Lanes(d);
-    }
-#endif
-    VI e;
-    if (nbins != 0) {
-      const float* bt =
-          reinterpret_cast<const float*>(cd.bins.data() + jt.bin_offset[p.j0]);
-      e = hn::BitCast(di, TableLookup(d, bt, nbins, bin));
-    } else {
-      e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
-    }
-    V nx, ny, nz;
-    // One joint whose edges fit in a few vectors: the edge tables are read
-    // with in-register lookups (a gather costs about one cycle per lane).
-    size_t ntab = 0;
-    if constexpr (kUniform) {
-      const size_t span = static_cast<size_t>(jt.edge_span[p.j0]);
-      if (span <= kMaxTableVectors * Lanes(d))
-        ntab = (span + Lanes(d) - 1) / Lanes(d);
-    }
-    if (ntab != 0) {
-      const int32_t base = jt.edge_base[p.j0];
-      e = hn::Sub(e, hn::Set(di, base));
-      const EdgeTable& et = cd.edges;
-      for (int32_t k = 0; k < cd.max_walk; ++k) {
-        const V ex = TableLookup(d, et.ex.data() + base, ntab, e);
-        const V ey = TableLookup(d, et.ey.data() + base, ntab, e);
-        const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
-        e = hn::Add(
-            e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
-      }
-      nx = TableLookup(d, et.nx.data() + base, ntab, e);
-      ny = TableLookup(d, et.ny.data() + base, ntab, e);
-      nz = TableLookup(d, et.nz.data() + base, ntab, e);
-    } else {
-      for (int32_t k = 0; k < cd.max_walk; ++k) {
-        const V ex = hn::GatherIndex(d, cd.edges.ex.data(), e);
-        const V ey = hn::GatherIndex(d, cd.edges.ey.data(), e);
-        const M step = hn::Ge(hn::MulSub(ex, hy, hn::Mul(ey, hx)), zero);
-        e = hn::Add(
-            e, hn::IfThenElseZero(hn::RebindMask(di, step), hn::Set(di, 1)));
-      }
-      nx = hn::GatherIndex(d, cd.edges.nx.data(), e);
-      ny = hn::GatherIndex(d, cd.edges.ny.data(), e);
-      nz = hn::GatherIndex(d, cd.edges.nz.data(), e);
-    }
-    const V dotn = hn::MulAdd(ax2, nx, hn::MulAdd(ay2, ny, hn::Mul(az, nz)));
-    const M poly_in = hn::Ge(dotn, zero);
-    const M is_poly =
-        hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingPolygon)));
-    swing_in = hn::Or(hn::And(is_poly, poly_in), hn::AndNot(is_poly, swing_in));
-    if (need_c) {
-      V px = hn::Mul(nz, hx), py = hn::Mul(nz, hy);
-      V pz = hn::Neg(hn::MulAdd(nx, hx, hn::Mul(ny, hy)));
-      const V pinv = RSqrt(
-          d, hn::Max(hn::MulAdd(px, px, hn::MulAdd(py, py, hn::Mul(pz, pz))),
-                     hn::Set(d, 1e-30f)));
-      cx = hn::IfThenElse(is_poly, hn::Mul(px, pinv), cx);
-      cy = hn::IfThenElse(is_poly, hn::Mul(py, pinv), cy);
-      cz = hn::IfThenElse(is_poly, hn::Mul(pz, pinv), cz);
-    }
+  const V hx = st.hx, hy = st.hy;
+  MaskF<D> swing_in = hn::FirstN(d, hn::Lanes(d));  // none: all inside
+  st.ux = st.uy = st.k1 = st.k2 = hn::Zero(d);
+  bool have_u = false;
+  V nx = hn::Zero(d), ny = nx, nz = nx;
+  const bool polygon = p.NeedsKind(cd, kSwingPolygon);
+  const bool ellipse = p.NeedsKind(cd, kSwingEllipse);
+  MaskF<D> is_poly = hn::FirstN(d, 0), is_ell = hn::FirstN(d, 0);
+  if (polygon) {
+    PolygonSector(cd, p, hx, hy, nx, ny, nz);
+    // a'/2 = (h, (s^2 - r^2)/2), at a half turn -z/2.
+    const V az_half = hn::Mul(hn::Sub(st.s2, st.r2), hn::Set(d, 0.5f));
+    const MaskF<D> in = PolygonInside(d, hn::IfThenZeroElse(st.half_turn, hx),
+                                      hn::IfThenZeroElse(st.half_turn, hy),
+                                      az_half, nx, ny, nz);
+    is_poly = p.IsKind(cd, kSwingPolygon);
+    swing_in = kUniform ? in : hn::Or(in, hn::Not(is_poly));
   }
-  if (p.NeedsKind(cd, kSwingEllipse)) {
-    const V hn2 = hn::MulAdd(hx, hx, hn::Mul(hy, hy));
-    // |h| ~ 0 (a' at a pole): no azimuth; below 1e-36 the reciprocal
-    // square-root estimate is not finite (denormals), so that counts too.
-    const M flat = hn::Lt(hn2, hn::Set(d, 1e-36f));
-    const V hinv = RSqrt(d, hn::IfThenElse(flat, one, hn2));
-    const V ca = hn::IfThenElse(flat, one, hn::Mul(hx, hinv));
-    const V sa = hn::IfThenZeroElse(flat, hn::Mul(hy, hinv));
-    const V qe = hn::MulAdd(hn::Mul(ca, ca), p.F(jt.inv_a2),
-                            hn::Mul(hn::Mul(sa, sa), p.F(jt.inv_b2)));
-    // f = 1 / sqrt(qe) is the boundary's swing at this azimuth, in (0, pi)
-    // (lanes of other kinds have qe = 0: any f). psi <= f  <=>
-    // tan(psi/2) = |(x, y)| / s <= tan(f/2), without the atan of psi.
-    const V f = RSqrt(d, hn::IfThenElse(hn::Eq(qe, zero), one, qe));
-    V sh, ch;
-    SinCosHalf(d, f, sh, ch);
-    const M ell_in = hn::Le(hn::Mul(SqrtFast(d, st.r2), ch), hn::Mul(st.s, sh));
-    const M is_ell =
-        hn::RebindMask(d, hn::Eq(kind, hn::Set(di, kSwingEllipse)));
-    swing_in = hn::Or(hn::And(is_ell, ell_in), hn::AndNot(is_ell, swing_in));
-    if (need_c) {
-      // Highway's sin and cos of f: cos f from (cos^2 - sin^2)(f/2) is as
-      // close, but the clamp's swing takes 1 + cos f, small near f = pi, and
-      // that form's rounding there moved a conformance vector 1.2e-4 deg
-      // (tol 1e-4). A swing from sin(f/2), cos(f/2) directly would avoid it.
-      const V sf = hn::Sin(d, f), cf = hn::Cos(d, f);
-      cx = hn::IfThenElse(is_ell, hn::Mul(sf, ca), cx);
-      cy = hn::IfThenElse(is_ell, hn::Mul(sf, sa), cy);
-      cz = hn::IfThenElse(is_ell, cf, cz);
-    }
+  V ek1 = hn::Zero(d), ek2 = hn::Zero(d);
+  if (ellipse) {
+    UnitAzimuth(d, hx, hy, st.ux, st.uy);
+    have_u = true;
+    const MaskF<D> in = EllipseInside(d, st.ux, st.uy, st.r2, st.s2,
+                                      p.F(jt.inv_a2), p.F(jt.inv_b2), ek1, ek2);
+    is_ell = p.IsKind(cd, kSwingEllipse);
+    swing_in = kUniform ? in : hn::And(swing_in, hn::Or(in, hn::Not(is_ell)));
   }
-  const M swing_out = hn::AndNot(st.invalid, hn::Not(swing_in));
-  st.swing_out = swing_out;
-
-  // The excess is psi - f(alpha) for either projection: the angle from a'
-  // to the radial point, computed before NEAREST moves c.
-  st.swing_excess_deg = zero;
+  st.swing_out = hn::AndNot(st.invalid, hn::Not(swing_in));
+  st.swing_excess_deg = hn::Zero(d);
+  if (!need_boundary || hn::AllFalse(d, st.swing_out)) return;
+  if (polygon) {
+    if (!have_u) UnitAzimuth(d, hx, hy, st.ux, st.uy);
+    PolygonBoundary(d, st.ux, st.uy, nx, ny, nz, st.k1, st.k2);
+  }
+  if (ellipse) {
+    st.k1 = polygon ? hn::IfThenElse(is_ell, ek1, st.k1) : ek1;
+    st.k2 = polygon ? hn::IfThenElse(is_ell, ek2, st.k2) : ek2;
+  }
   if (need_excess) {
-    // Angle between a' and c: atan2(|a' x c|, a' . c).
-    const V kx = hn::MulSub(ay2, cz, hn::Mul(az, cy));
-    const V ky = hn::MulSub(az, cx, hn::Mul(ax2, cz));
-    const V kz = hn::MulSub(ax2, cy, hn::Mul(ay2, cx));
-    const V cr =
-        SqrtFast(d, hn::MulAdd(kx, kx, hn::MulAdd(ky, ky, hn::Mul(kz, kz))));
-    const V dt = hn::MulAdd(ax2, cx, hn::MulAdd(ay2, cy, hn::Mul(az, cz)));
-    st.swing_excess_deg = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
+    st.swing_excess_deg =
+        hn::IfThenElseZero(st.swing_out, SwingExcessDeg(d, st, st.k1, st.k2));
   }
-
-  // NEAREST: the closest allowed direction replaces c (scalar, outside lanes).
-  if (need_c && proj == Projection::kNearest && !hn::AllFalse(d, swing_out)) {
-    constexpr size_t kMax = 16;
-    HWY_ALIGN float bx[kMax], by[kMax], bz[kMax], ox[kMax], oy[kMax], oz[kMax];
-    HWY_ALIGN int32_t jj[kMax];
-    hn::Store(ax2, d, bx), hn::Store(ay2, d, by), hn::Store(az, d, bz);
-    hn::Store(cx, d, ox), hn::Store(cy, d, oy), hn::Store(cz, d, oz);
-    const size_t N = hn::Lanes(d);
-    for (size_t l = 0; l < N; ++l) {
-      jj[l] =
-          kUniform ? p.j0 : static_cast<int32_t>((p.j0 + l) % cd.joint_count);
-    }
-    uint64_t bits[1] = {0};
-    hn::StoreMaskBits(d, swing_out, reinterpret_cast<uint8_t*>(bits));
-    for (size_t l = 0; l < N; ++l) {
-      if ((bits[0] >> l) & 1) {
-        const float a[3] = {bx[l], by[l], bz[l]};
-        float c[3] = {ox[l], oy[l], oz[l]};
-        NearestAllowedDirection(cd, jj[l], a, c);
-        ox[l] = c[0], oy[l] = c[1], oz[l] = c[2];
-      }
-    }
-    cx = hn::Load(d, ox), cy = hn::Load(d, oy), cz = hn::Load(d, oz);
-  }
-  if (need_c) {
-    // Aim a hair inside: turn c toward z along its meridian by an angle b,
-    // c' = (c_xy (1 - b c_z / rho), c_z + b rho), rho = |c_xy| (unit to
-    // O(b^2)), so that the rounding of the output cannot leave it outside
-    // (the limit is star-shaped around z, so the meridian stays inside).
-    const V rho2 = hn::MulAdd(cx, cx, hn::Mul(cy, cy));
-    const M far = hn::Gt(rho2, hn::Set(d, 1e-12f));
-    const V inv_rho = RSqrt(d, hn::IfThenElse(far, rho2, one));
-    const V rho = hn::Mul(rho2, inv_rho);
-    const V b = hn::IfThenElseZero(far, hn::Set(d, kInwardBias));
-    const V scale = hn::NegMulAdd(hn::Mul(b, cz), inv_rho, one);
-    cx = hn::Mul(cx, scale);
-    cy = hn::Mul(cy, scale);
-    cz = hn::MulAdd(b, rho, cz);
-  }
-  st.cx = cx;
-  st.cy = cy;
-  st.cz = cz;
+  if (proj == Projection::kNearest) NearestBoundary(cd, p, st);
 }
 
 /// Stage 3: the twist end and excess, the status byte, and the clamped
-/// rotation (step 6).
-template <bool kUniform, class Sink>
-HWY_INLINE void StageOutput(const CompiledData& cd, const Params<kUniform>& p,
-                            const State& st, const Sink& out) {
+/// rotation (step 6): a vector whose lanes are all inside skips the clamp.
+template <class D, bool kUniform, class Sink>
+HWY_INLINE void StageOutput(const CompiledData& cd,
+                            const Params<D, kUniform>& p, const State<D>& st,
+                            const Sink& out) {
+  using V = VecF<D>;
   const D d;
-  const DI di;
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0f), two = hn::Set(d, 2.0f);
+  const hn::RebindToSigned<D> di;
   const JointTable& jt = cd.joints;
+  const V zero = hn::Zero(d);
   const V tz = st.tz, tw = st.tw;
-  const M twist_out = st.twist_out, swing_out = st.swing_out;
-  const M invalid = st.invalid, renorm = st.renorm;
+  const MaskF<D> twist_out = st.twist_out, swing_out = st.swing_out;
+  const MaskF<D> any_out = hn::Or(swing_out, twist_out);
+  const bool some_out = !hn::AllFalse(d, any_out);
 
-  // Twist end and excess.
-  M to_max = hn::FirstN(d, 0);
+  // The twist end nearer around the circle: cos(t - end) larger, with
+  // (cos t, sin t) = (t_w^2 - t_z^2, 2 t_w t_z) up to scale.
+  MaskF<D> to_max = hn::FirstN(d, 0);
   V max_c = zero, max_s = zero, min_c = zero, min_s = zero;
   V ct = zero, st2 = zero;
-  if (out.twist_excess() || out.clamped()) {
+  if (out.twist_excess() || (out.clamped() && some_out)) {
     ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
-    st2 = hn::Mul(two, hn::Mul(tw, tz));
+    st2 = hn::Mul(hn::Add(tw, tw), tz);
     max_c = p.F(jt.max_c), max_s = p.F(jt.max_s);
     min_c = p.F(jt.min_c), min_s = p.F(jt.min_s);
     const V dot_max = hn::MulAdd(ct, max_c, hn::Mul(st2, max_s));
@@ -613,114 +788,92 @@ HWY_INLINE void StageOutput(const CompiledData& cd, const Params<kUniform>& p,
         hn::Gt(dot_max, dot_min),
         hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
   }
-
   if (out.twist_excess()) {
     const V end_c = hn::IfThenElse(to_max, max_c, min_c);
     const V end_s = hn::IfThenElse(to_max, max_s, min_s);
     const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st2, end_c)));
     const V dt = hn::MulAdd(ct, end_c, hn::Mul(st2, end_s));
     const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
-    out.TwistExcess(hn::IfThenElseZero(twist_out, ang));
+    out.TwistExcess(d, hn::IfThenElseZero(twist_out, ang));
   }
-  if (out.swing_excess())
-    out.SwingExcess(hn::IfThenElseZero(swing_out, st.swing_excess_deg));
+  if (out.swing_excess()) out.SwingExcess(d, st.swing_excess_deg);
 
   // Status byte.
-  VI st_bits = hn::IfThenElseZero(hn::RebindMask(di, swing_out),
-                                  hn::Set(di, kStatusSwingOutside));
-  st_bits =
-      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, twist_out),
-                                         hn::Set(di, kStatusTwistOutside)));
-  st_bits =
-      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, renorm),
-                                         hn::Set(di, kStatusRenormalized)));
-  st_bits =
-      hn::Or(st_bits, hn::IfThenElseZero(hn::RebindMask(di, invalid),
-                                         hn::Set(di, kStatusInvalidInput)));
-  out.Status(st_bits);
+  const auto bit = [&](MaskF<D> m, uint8_t b) {
+    return hn::IfThenElseZero(hn::RebindMask(di, m), hn::Set(di, b));
+  };
+  auto st_bits = hn::Or(bit(swing_out, kStatusSwingOutside),
+                        bit(twist_out, kStatusTwistOutside));
+  if (!st.plain) {
+    st_bits = hn::Or(st_bits, hn::Or(bit(st.renorm, kStatusRenormalized),
+                                     bit(st.invalid, kStatusInvalidInput)));
+  }
+  out.Status(d, st_bits);
 
   if (!out.clamped()) return;
-  const Quat4& qin = st.qin;
-  const Quat4& qc = st.qc;
-  const V cx = st.cx, cy = st.cy, cz = st.cz;
   // Inside: the input itself, renormalized only when flagged.
-  Quat4 res{hn::IfThenElse(renorm, qin.x, st.q_raw.x),
-            hn::IfThenElse(renorm, qin.y, st.q_raw.y),
-            hn::IfThenElse(renorm, qin.z, st.q_raw.z),
-            hn::IfThenElse(renorm, qin.w, st.q_raw.w)};
-  const M any_out = hn::Or(swing_out, twist_out);
-  if (!hn::AllFalse(d, any_out)) {
-    // The input's swing = q_c twist^-1 = (t_w x - t_z y, t_w y + t_z x, 0, s).
-    V sx = hn::MulSub(tw, qc.x, hn::Mul(tz, qc.y));
-    V sy = hn::MulAdd(tw, qc.y, hn::Mul(tz, qc.x));
-    V sw = hn::MulAdd(qc.w, tw, hn::Mul(qc.z, tz));
-    // The clamped swing: the direct rotation z -> c, (-c_y, c_x, 0, 1 + c_z).
-    const V ncw = hn::Add(one, cz);
-    const V ninv = RSqrt(
-        d, hn::Max(hn::MulAdd(cx, cx, hn::MulAdd(cy, cy, hn::Mul(ncw, ncw))),
-                   hn::Set(d, 1e-30f)));
-    sx = hn::IfThenElse(swing_out, hn::Mul(hn::Neg(cy), ninv), sx);
-    sy = hn::IfThenElse(swing_out, hn::Mul(cx, ninv), sy);
-    sw = hn::IfThenElse(swing_out, hn::Mul(ncw, ninv), sw);
+  Quat4<D> res = st.q_raw;
+  if (!st.plain) {
+    res = {hn::IfThenElse(st.renorm, st.q.x, res.x),
+           hn::IfThenElse(st.renorm, st.q.y, res.y),
+           hn::IfThenElse(st.renorm, st.q.z, res.z),
+           hn::IfThenElse(st.renorm, st.q.w, res.w)};
+  }
+  if (some_out) {
+    // swing' = the clamped swing, or the input's (-h_y, h_x, 0, s^2);
+    // twist' = the twist end, or the input's.
+    V sx = hn::Neg(st.hy), sy = st.hx, sw = st.sw_in;
+    if (!hn::AllFalse(d, swing_out)) {
+      V cx, cy, cw;
+      ClampSwing(d, st.ux, st.uy, st.k1, st.k2, cx, cy, cw);
+      sx = hn::IfThenElse(swing_out, cx, sx);
+      sy = hn::IfThenElse(swing_out, cy, sy);
+      sw = hn::IfThenElse(swing_out, cw, sw);
+    }
     const V tz2 = hn::IfThenElse(
         twist_out,
         hn::IfThenElse(to_max, p.F(jt.clamp_max_z), p.F(jt.clamp_min_z)), tz);
     const V tw2 = hn::IfThenElse(
         twist_out,
         hn::IfThenElse(to_max, p.F(jt.clamp_max_w), p.F(jt.clamp_min_w)), tw);
-    // swing' twist' with twist' = (0, 0, t_z', t_w').
-    Quat4 r{hn::MulAdd(sx, tw2, hn::Mul(sy, tz2)),
-            hn::MulSub(sy, tw2, hn::Mul(sx, tz2)), hn::Mul(sw, tz2),
-            hn::Mul(sw, tw2)};
-    // Both factors are unit (to ~1e-7), so r is: no renormalization.
+    Quat4<D> r;
     if (p.NeedsFrames(cd)) {
-      const Quat4 P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
-      const Quat4 C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
-      r = QMul(QMul(P, r), Conj(C));
+      const Quat4<D> P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
+      const Quat4<D> C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+      r = ClampedRotation(d, sx, sy, sw, tz2, tw2, &P, &C, st.q);
+    } else {
+      r = ClampedRotation<D>(d, sx, sy, sw, tz2, tw2, nullptr, nullptr, st.q);
     }
-    const V dq = hn::MulAdd(
-        r.x, qin.x,
-        hn::MulAdd(r.y, qin.y, hn::MulAdd(r.z, qin.z, hn::Mul(r.w, qin.w))));
-    const V rs = hn::IfThenElseZero(hn::Lt(dq, zero), hn::Set(d, -0.0f));
-    res.x = hn::IfThenElse(any_out, hn::Xor(r.x, rs), res.x);
-    res.y = hn::IfThenElse(any_out, hn::Xor(r.y, rs), res.y);
-    res.z = hn::IfThenElse(any_out, hn::Xor(r.z, rs), res.z);
-    res.w = hn::IfThenElse(any_out, hn::Xor(r.w, rs), res.w);
+    res = {hn::IfThenElse(any_out, r.x, res.x),
+           hn::IfThenElse(any_out, r.y, res.y),
+           hn::IfThenElse(any_out, r.z, res.z),
+           hn::IfThenElse(any_out, r.w, res.w)};
   }
-  if (!hn::AllFalse(d, invalid)) {
-    res.x = hn::IfThenElse(invalid, p.F(jt.rx), res.x);
-    res.y = hn::IfThenElse(invalid, p.F(jt.ry), res.y);
-    res.z = hn::IfThenElse(invalid, p.F(jt.rz), res.z);
-    res.w = hn::IfThenElse(invalid, p.F(jt.rw), res.w);
+  if (!st.plain && !hn::AllFalse(d, st.invalid)) {
+    res.x = hn::IfThenElse(st.invalid, p.F(jt.rx), res.x);
+    res.y = hn::IfThenElse(st.invalid, p.F(jt.ry), res.y);
+    res.z = hn::IfThenElse(st.invalid, p.F(jt.rz), res.z);
+    res.w = hn::IfThenElse(st.invalid, p.F(jt.rw), res.w);
   }
-  out.Clamped(res);
+  out.Clamped(d, res);
 }
 
 /// Evaluates kB vectors, stage by stage: vector b is quaternions `q[b]` of
 /// joints `p[b]`, its results go to `out[b]`.
-template <size_t kB, bool kUniform, class Sink>
-HWY_INLINE void EvaluateBlock(const CompiledData& cd, const Params<kUniform>* p,
-                              const Quat4* q, Projection proj,
-                              const Sink* out) {
-  State st[kB];
+template <size_t kB, class D, bool kUniform, class Sink>
+HWY_INLINE void EvaluateBlock(const CompiledData& cd,
+                              const Params<D, kUniform>* p, const Quat4<D>* q,
+                              Projection proj, const Sink* out) {
+  State<D> st[kB];
   const bool need_excess = out[0].swing_excess();
-  const bool need_c = need_excess || out[0].clamped();
+  const bool need_boundary = need_excess || out[0].clamped();
 #pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b) StageInput<kUniform>(cd, p[b], q[b], st[b]);
-#pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b)
-    StageSwing<kUniform>(cd, p[b], proj, need_c, need_excess, st[b]);
+  for (size_t b = 0; b < kB; ++b) StageInput(cd, p[b], q[b], st[b]);
 #pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b)
-    StageOutput<kUniform>(cd, p[b], st[b], out[b]);
-}
-
-/// Evaluates one vector of quaternions `q`, lane l of joint p's lane l.
-template <bool kUniform, class Sink>
-HWY_INLINE void EvaluateVector(const CompiledData& cd,
-                               const Params<kUniform>& p, Quat4 q,
-                               Projection proj, const Sink& out) {
-  EvaluateBlock<1, kUniform, Sink>(cd, &p, &q, proj, &out);
+    StageSwing(cd, p[b], proj, need_boundary, need_excess, st[b]);
+#pragma GCC unroll 4
+  for (size_t b = 0; b < kB; ++b) StageOutput(cd, p[b], st[b], out[b]);
 }
 
 }  // namespace HWY_NAMESPACE

@@ -1,14 +1,16 @@
 // The evaluation kernel's loops over a batch, for every Highway target: the
 // contiguous loop (one joint, or per-lane joints), the joint-major
-// transposition of many-joint frames, the tail, the prefetches. Templated on
-// the output mode; kernel_check.cc, kernel_clamp.cc and kernel_any.cc each
-// compile one mode, so that the three compile in parallel.
+// transposition of many-joint frames, the small-batch path, the tails and
+// the prefetches. Templated on the output mode; kernel_check.cc,
+// kernel_clamp.cc and kernel_any.cc each compile one mode, so that the three
+// compile in parallel.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 
 #include "compiled_data.h"
 #include "jointlimits/core/evaluate.h"
+#include "kernel.h"
 
 #if defined(JOINTLIMITS_CORE_SRC_KERNEL_LOOPS_INL_H_) == \
     defined(HWY_TARGET_TOGGLE)
@@ -29,16 +31,51 @@ namespace HWY_NAMESPACE {
 constexpr size_t kPrefetchBytes = 2048;
 /// Vectors per block: each stage runs over a block before the next.
 constexpr size_t kBlock = 3;
+/// Lanes of the small-batch path's vectors (128 bits).
+constexpr size_t kSmallLanes = 4;
 
-template <bool kUniform, OutputMode kMode>
+/// One vector of quaternions from `in` (interleaved), results to `offset`.
+template <class D, bool kUniform, OutputMode kMode>
 HWY_INLINE void EvaluateContiguous(const CompiledData& cd,
-                                   const Params<kUniform>& p,
+                                   const Params<D, kUniform>& p,
                                    const float* HWY_RESTRICT in,
                                    Projection proj, const KernelOutputs& out,
                                    size_t offset) {
-  Quat4 q;
-  hn::LoadInterleaved4(D(), in, q.x, q.y, q.z, q.w);
-  EvaluateVector<kUniform>(cd, p, q, proj, ContiguousSink<kMode>{&out, offset});
+  const D d;
+  Quat4<D> q;
+  hn::LoadInterleaved4(d, in, q.x, q.y, q.z, q.w);
+  const ContiguousSink<kMode> sink{&out, offset};
+  EvaluateBlock<1>(cd, &p, &q, proj, &sink);
+}
+
+/// The last `count` < Lanes(d) quaternions: through stack buffers padded
+/// with identity quaternions.
+template <class D, bool kUniform, OutputMode kMode>
+HWY_INLINE void EvaluatePadded(const CompiledData& cd,
+                               const Params<D, kUniform>& p,
+                               const float* HWY_RESTRICT in, size_t count,
+                               Projection proj, const KernelOutputs& out) {
+  const D d;
+  HWY_ALIGN float qbuf[4 * kMaxLanes];
+  HWY_ALIGN float cbuf[4 * kMaxLanes];
+  HWY_ALIGN float sbuf[kMaxLanes], tbuf[kMaxLanes];
+  HWY_ALIGN uint8_t stbuf[kMaxLanes];
+  for (size_t l = count; l < hn::Lanes(d); ++l) {
+    qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
+    qbuf[4 * l + 3] = 1.0f;
+  }
+  std::memcpy(qbuf, in, count * 4 * sizeof(float));
+  const KernelOutputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
+                           out.twist_excess ? tbuf : nullptr,
+                           out.clamped ? cbuf : nullptr};
+  EvaluateContiguous<D, kUniform, kMode>(cd, p, qbuf, proj, tail, 0);
+  std::memcpy(out.status, stbuf, count);
+  if (kMode == kAny && out.swing_excess)
+    std::memcpy(out.swing_excess, sbuf, count * sizeof(float));
+  if (kMode == kAny && out.twist_excess)
+    std::memcpy(out.twist_excess, tbuf, count * sizeof(float));
+  if (kMode != kCheckOnly && out.clamped)
+    std::memcpy(out.clamped, cbuf, count * 4 * sizeof(float));
 }
 
 /// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its
@@ -52,23 +89,23 @@ constexpr size_t kJointChunk = 32;
 template <OutputMode kMode>
 void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
                         size_t f0, Projection proj, const KernelOutputs& out) {
+  using D = hn::ScalableTag<float>;
   using Sink = ContiguousSink<kMode>;
   const D d;
-  const DI di;
   const size_t N = hn::Lanes(d);
   const size_t J = cd.joint_count;
-  constexpr size_t kMaxN = 16;
-  HWY_ALIGN float qbuf[kJointChunk * kMaxN * 4];
-  HWY_ALIGN float cbuf[kJointChunk * kMaxN * 4];
-  HWY_ALIGN float sbuf[kJointChunk * kMaxN], tbuf[kJointChunk * kMaxN];
-  HWY_ALIGN uint8_t stbuf[kJointChunk * kMaxN];
-  // Local copies: the compiler cannot know that the stores below leave
-  // `out` itself unchanged.
+  HWY_ALIGN float qbuf[kJointChunk * kMaxLanes * 4];
+  HWY_ALIGN float cbuf[kJointChunk * kMaxLanes * 4];
+  HWY_ALIGN float sbuf[kJointChunk * kMaxLanes], tbuf[kJointChunk * kMaxLanes];
+  HWY_ALIGN uint8_t stbuf[kJointChunk * kMaxLanes];
+  // Local copies: the compiler cannot know that the stores below leave `out`
+  // itself unchanged. (A check-only call has no clamped output: saying so
+  // here lets the compiler drop the copies.)
   uint8_t* const status = out.status;
   float* const clamped = kMode == kCheckOnly ? nullptr : out.clamped;
   const KernelOutputs scratch{stbuf, out.swing_excess ? sbuf : nullptr,
                               out.twist_excess ? tbuf : nullptr,
-                              out.clamped ? cbuf : nullptr};
+                              clamped ? cbuf : nullptr};
   for (size_t j0 = 0; j0 < J; j0 += kJointChunk) {
     const size_t nj = J - j0 < kJointChunk ? J - j0 : kJointChunk;
     // The same rows of the next block of frames are prefetched meanwhile
@@ -87,25 +124,26 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
       for (size_t j = 0; j < nj; ++j)
         std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
     }
-    const auto load = [&](size_t j, Params<true>& p, Quat4& q, Sink& sink) {
-      p = Params<true>{d, di, static_cast<int32_t>(j0 + j)};
+    const auto load = [&](size_t j, Params<D, true>& p, Quat4<D>& q,
+                          Sink& sink) {
+      p = Params<D, true>{static_cast<int32_t>(j0 + j)};
       hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
       sink = Sink{&scratch, j * N};
     };
     size_t j = 0;
     for (; j + kBlock <= nj; j += kBlock) {
-      Params<true> p[kBlock];
-      Quat4 q[kBlock];
+      Params<D, true> p[kBlock];
+      Quat4<D> q[kBlock];
       Sink sink[kBlock] = {};
       for (size_t b = 0; b < kBlock; ++b) load(j + b, p[b], q[b], sink[b]);
-      EvaluateBlock<kBlock, true, Sink>(cd, p, q, proj, sink);
+      EvaluateBlock<kBlock>(cd, p, q, proj, sink);
     }
     for (; j < nj; ++j) {
-      Params<true> p;
-      Quat4 q;
+      Params<D, true> p;
+      Quat4<D> q;
       Sink sink{&scratch, 0};
       load(j, p, q, sink);
-      EvaluateBlock<1, true, Sink>(cd, &p, &q, proj, &sink);
+      EvaluateBlock<1>(cd, &p, &q, proj, &sink);
     }
     for (size_t l = 0; l < N; ++l) {
       const size_t o = (f0 + l) * J + j0;
@@ -116,11 +154,11 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
         for (size_t k = 0; k < nj; ++k)
           std::memcpy(clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
       }
-      if (out.swing_excess) {
+      if (kMode == kAny && out.swing_excess) {
         for (size_t k = 0; k < nj; ++k)
           out.swing_excess[o + k] = sbuf[k * N + l];
       }
-      if (out.twist_excess) {
+      if (kMode == kAny && out.twist_excess) {
         for (size_t k = 0; k < nj; ++k)
           out.twist_excess[o + k] = tbuf[k * N + l];
       }
@@ -128,15 +166,17 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
   }
 }
 
-template <bool kUniform, OutputMode kMode>
+/// `count` consecutive quaternions, quaternion i of joint i mod J, in
+/// vectors of D: one joint in every lane (kUniform, J = 1), or lane l of
+/// joint j0 + l (mod J).
+template <class D, bool kUniform, OutputMode kMode>
 void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
                  size_t count, Projection proj, const KernelOutputs& out) {
   using Sink = ContiguousSink<kMode>;
   const D d;
-  const DI di;
   const size_t N = hn::Lanes(d);
   const int32_t J = static_cast<int32_t>(cd.joint_count);
-  Params<kUniform> p{d, di, 0};
+  Params<D, kUniform> p{0};
   const int32_t step = static_cast<int32_t>(N % J);
   const auto advance_joints = [&] {
     if constexpr (!kUniform) {
@@ -152,8 +192,8 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
       __builtin_prefetch(reinterpret_cast<const char*>(in + 4 * i) +
                          kPrefetchBytes + k);
     }
-    Params<kUniform> pb[kBlock];
-    Quat4 q[kBlock];
+    Params<D, kUniform> pb[kBlock];
+    Quat4<D> q[kBlock];
     Sink sink[kBlock] = {};
     for (size_t b = 0; b < kBlock; ++b) {
       pb[b] = p;
@@ -162,52 +202,56 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
                            q[b].w);
       sink[b] = Sink{&out, i + b * N};
     }
-    EvaluateBlock<kBlock, kUniform, Sink>(cd, pb, q, proj, sink);
+    EvaluateBlock<kBlock>(cd, pb, q, proj, sink);
   }
   for (; i + N <= count; i += N) {
-    EvaluateContiguous<kUniform, kMode>(cd, p, in + 4 * i, proj, out, i);
+    EvaluateContiguous<D, kUniform, kMode>(cd, p, in + 4 * i, proj, out, i);
     advance_joints();
   }
   if (i == count) return;
-  // The tail: through small buffers padded with identity quaternions.
-  const size_t rem = count - i;
-  HWY_ALIGN float qbuf[64];
-  HWY_ALIGN float cbuf[64];
-  HWY_ALIGN float sbuf[16], tbuf[16];
-  uint8_t stbuf[16];
-  for (size_t l = 0; l < N; ++l) {
-    qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
-    qbuf[4 * l + 3] = 1.0f;
+  const KernelOutputs rest{out.status + i,
+                           out.swing_excess ? out.swing_excess + i : nullptr,
+                           out.twist_excess ? out.twist_excess + i : nullptr,
+                           out.clamped ? out.clamped + 4 * i : nullptr};
+  EvaluatePadded<D, kUniform, kMode>(cd, p, in + 4 * i, count - i, proj, rest);
+}
+
+/// At most kSmallLanes quaternions (a call per joint, as engines and IK
+/// solvers make): one 4-lane vector, tables by gather, nothing a full vector
+/// would pad or set up.
+template <bool kUniform, OutputMode kMode>
+HWY_NOINLINE void EvaluateSmall(const CompiledData& cd,
+                                const float* HWY_RESTRICT in, size_t count,
+                                Projection proj, const KernelOutputs& out) {
+  using D4 = hn::CappedTag<float, kSmallLanes>;
+  const Params<D4, kUniform> p{0};
+  if (count == kSmallLanes) {
+    EvaluateContiguous<D4, kUniform, kMode>(cd, p, in, proj, out, 0);
+  } else {
+    EvaluatePadded<D4, kUniform, kMode>(cd, p, in, count, proj, out);
   }
-  std::memcpy(qbuf, in + 4 * i, rem * 4 * sizeof(float));
-  KernelOutputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
-                     out.twist_excess ? tbuf : nullptr,
-                     out.clamped ? cbuf : nullptr};
-  EvaluateContiguous<kUniform, kMode>(cd, p, qbuf, proj, tail, 0);
-  std::memcpy(out.status + i, stbuf, rem);
-  if (out.swing_excess)
-    std::memcpy(out.swing_excess + i, sbuf, rem * sizeof(float));
-  if (out.twist_excess)
-    std::memcpy(out.twist_excess + i, tbuf, rem * sizeof(float));
-  if (out.clamped)
-    std::memcpy(out.clamped + 4 * i, cbuf, rem * 4 * sizeof(float));
 }
 
 template <OutputMode kMode>
 void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
                   Projection proj, const KernelOutputs& out) {
-  uint8_t* const status = out.status;
-  float* const swing_excess = out.swing_excess;
-  float* const twist_excess = out.twist_excess;
-  float* const clamped = out.clamped;
+  using D = hn::ScalableTag<float>;
   const size_t J = cd.joint_count;
+  const size_t N = hn::Lanes(D());
+  if (count <= kSmallLanes && N > kSmallLanes) {
+    if (J == 1) {
+      EvaluateSmall<true, kMode>(cd, in, count, proj, out);
+    } else {
+      EvaluateSmall<false, kMode>(cd, in, count, proj, out);
+    }
+    return;
+  }
   if (J == 1) {
-    EvaluateAll<true, kMode>(cd, in, count, proj, out);
+    EvaluateAll<D, true, kMode>(cd, in, count, proj, out);
     return;
   }
   // Many frames: joint-major blocks of Lanes frames; the remaining frames
   // (and single-frame batches) load each lane's own joint parameters.
-  const size_t N = hn::Lanes(D());
   const size_t frames = count / J;
   size_t f = 0;
   if (N > 1) {
@@ -215,11 +259,13 @@ void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
       EvaluateJointMajor<kMode>(cd, in, f, proj, out);
   }
   if (f < frames) {
-    const KernelOutputs rest{status + f * J,
-                             swing_excess ? swing_excess + f * J : nullptr,
-                             twist_excess ? twist_excess + f * J : nullptr,
-                             clamped ? clamped + 4 * f * J : nullptr};
-    EvaluateAll<false, kMode>(cd, in + 4 * f * J, (frames - f) * J, proj, rest);
+    const KernelOutputs rest{
+        out.status + f * J,
+        out.swing_excess ? out.swing_excess + f * J : nullptr,
+        out.twist_excess ? out.twist_excess + f * J : nullptr,
+        out.clamped ? out.clamped + 4 * f * J : nullptr};
+    EvaluateAll<D, false, kMode>(cd, in + 4 * f * J, (frames - f) * J, proj,
+                                 rest);
   }
 }
 
