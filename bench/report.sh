@@ -4,6 +4,8 @@
 #
 #   bench/report.sh                 # measure everything (~12 min), then render
 #   bench/report.sh --quick         # shorter runs, one repeat (~4 min)
+#   bench/report.sh --kernel        # the kernel only (~3 min), then render
+#                                   # with the service's data kept as it is
 #   bench/report.sh --render-only   # re-render from bench/plots/data/
 #
 # Environment: BUILD (default build/release: where bench/jointlimits-bench,
@@ -42,13 +44,39 @@ MODE=full
 for a in "$@"; do
   case "$a" in
     --quick) MODE=quick ;;
+    --kernel) MODE=kernel ;;
     --render-only) MODE=render ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) echo "report.sh: unknown argument $a" >&2; exit 2 ;;
   esac
 done
 
-if [[ $MODE != render ]]; then
+# The kernel's benchmark, pinned to SERVER_CPU: kernel.json (its JSON),
+# kernel_console.txt, kernel_ratios.txt (its ratio table, stderr).
+run_kernel() {  # min_time repetitions
+  echo "report.sh: jointlimits-bench" >&2
+  # JSON through --benchmark_out: jointlimits-bench looks for
+  # --benchmark_format=json only after benchmark::Initialize has consumed it,
+  # so that flag alone still prints the console table.
+  taskset -c "$SERVER_CPU" "$KBENCH" --benchmark_out="$DATA/kernel.json" \
+    --benchmark_out_format=json --benchmark_color=false \
+    --benchmark_min_time="$1" --benchmark_repetitions="$2" \
+    > "$DATA/kernel_console.txt" 2> "$DATA/kernel_ratios.txt"
+}
+
+if [[ $MODE == kernel ]]; then
+  [[ -x $KBENCH ]] || { echo "report.sh: $KBENCH missing: build first (cmake --build $BUILD)" >&2; exit 1; }
+  mkdir -p "$DATA"
+  before=$(cut -d' ' -f1-3 /proc/loadavg)
+  run_kernel 0.3 3
+  {
+    echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
+    echo "commit=$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo none)$(git -C "$ROOT" diff --quiet HEAD -- core bench 2>/dev/null || echo '+local changes')"
+    echo "loadavg_before=$before"
+    echo "loadavg_after=$(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "motion_joints=$(sed -n 's/.*real motion (\([0-9]*\) joints.*/\1/p' "$DATA/kernel_ratios.txt" | head -1)"
+  } > "$DATA/kernel_machine.txt"
+elif [[ $MODE != render ]]; then
   for f in "$SERVER" "$LOAD" "$NULL" "$KBENCH"; do
     [[ -x $f ]] || { echo "report.sh: $f missing: build first (cmake --build $BUILD)" >&2; exit 1; }
   done
@@ -84,14 +112,7 @@ if [[ $MODE != render ]]; then
   } > "$DATA/machine.txt"
 
   # --- 1. the kernel ---------------------------------------------------------
-  echo "report.sh: jointlimits-bench" >&2
-  # JSON through --benchmark_out: jointlimits-bench looks for
-  # --benchmark_format=json only after benchmark::Initialize has consumed it,
-  # so that flag alone still prints the console table.
-  taskset -c "$SERVER_CPU" "$KBENCH" --benchmark_out="$DATA/kernel.json" \
-    --benchmark_out_format=json --benchmark_color=false \
-    --benchmark_min_time="$KMIN" --benchmark_repetitions="$KREP" \
-    > "$DATA/kernel_console.txt" 2> "$DATA/kernel_ratios.txt"
+  run_kernel "$KMIN" "$KREP"
 
   # --- 2. the service against the null service -------------------------------
   run_load() {  # tag, repeat, duration, scenarios...

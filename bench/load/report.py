@@ -28,6 +28,9 @@ KERNEL_CLAMP_X_MEMCPY = 0.5
 KERNEL_CHECK_X_MEMCPY = 0.6
 KERNEL_X_PAPER = 20.0
 KERNEL_NS_PER_QUAT_30 = 6.0
+KERNEL_NS_PER_QUAT_30_ONE_BY_ONE = 10.0
+KERNEL_NS_ONE_PER_CALL = 25.0
+KERNEL_MOTION_CLAMP_X_MEMCPY = 0.8
 SERVICE_B1 = 0.90
 SERVICE_B64 = 0.80
 SERVICE_P99_W1 = 1.25
@@ -162,70 +165,136 @@ class Report:
             rate[name] = max(rate.get(name, 0.0), r)
             if b.get("cpu_time"):
                 cpu_rate[name] = max(cpu_rate.get(name, 0.0), r * b["real_time"] / b["cpu_time"])
+        # The SIMD targets measured: BM_ExactCheck/<workload>/<target>, the
+        # best first (AVX2 forced beside it where the machine has more).
+        targets = []
+        for name in rate:
+            parts = name.split("/")
+            if parts[0] == "BM_ExactCheck" and len(parts) == 3 and parts[2] not in targets:
+                targets.append(parts[2])
+        targets.sort(key=lambda t: t == "AVX2")
+        if not targets:
+            targets = [""]  # an older run: one target, unnamed
+
+        def tn(base, t):
+            return f"{base}/{t}" if t else base
+
         ctx = bm.get("context", {})
+        km = {}
+        kmt = os.path.join(self.data, "kernel_machine.txt")
+        if os.path.exists(kmt):
+            for line in open(kmt):
+                if "=" in line:
+                    k, v = line.rstrip("\n").split("=", 1)
+                    km[k] = v
+        motion_joints = km.get("motion_joints", "the fitted")
         self.w("## The kernel (`jointlimits-bench`)")
         self.w()
         reps = max([b.get("repetitions", 1) for b in bm["benchmarks"]] + [1])
+        when = (f" Measured {km['date']} at commit {km.get('commit', '?')}, load average "
+                f"{km.get('loadavg_before', '?')} before and {km.get('loadavg_after', '?')} "
+                f"after (`bench/report.sh --kernel`: the service's tables below are from the "
+                f"run of the machine section)." if km.get("date") else "")
         self.w(f"`jointlimits-bench --benchmark_out_format=json` pinned to core "
-               f"{self.machine.get('server_cpu', '1')}, 1M random quaternions, best of {reps} "
-               f"repetitions; every rate is a "
-               f"ratio of memcpy over the same bytes (16 B per quaternion) in the same run. "
+               f"{self.machine.get('server_cpu', '1')}, best of {reps} repetitions; every rate "
+               f"is a ratio of memcpy over the same bytes (16 B per quaternion) in the same run. "
+               f"Uniform workloads: 1M random quaternions, one joint of each shape; *motion*: "
+               f"the six data/mocap clips, repeated to about 1M quaternions, against a set of "
+               f"{motion_joints} joints fitted to three of the walks (most rotations inside). Each kernel "
+               f"figure for the best SIMD target of the machine and for AVX2 forced "
+               f"(`ForceSimdTarget`, as JOINTLIMITS_SIMD=avx2). "
                f"{ctx.get('num_cpus', '?')} cpus at {ctx.get('mhz_per_cpu', '?')} MHz, load average "
-               f"{', '.join(f'{x:.1f}' for x in ctx.get('load_avg', []))} when it started. "
+               f"{', '.join(f'{x:.1f}' for x in ctx.get('load_avg', []))} when it started.{when} "
                f"(Google Benchmark warns that Debian's libbenchmark was built as DEBUG: that is "
                f"the harness library, not the code measured.)")
         self.w()
-        self.w("| shape | memcpy quats/s | exact check | x memcpy | exact clamp | x memcpy "
-               "| scalar clamp | paper table | clamp / paper |")
-        self.w("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
         inf = float("inf")
-        worst = {"check": inf, "clamp": inf, "paper": inf}
-        for shape in ("poly8", "poly64", "ellipse"):
-            m = rate.get(f"BM_Memcpy/{shape}", 0)
-            ch = rate.get(f"BM_ExactCheck/{shape}", 0)
-            cl = rate.get(f"BM_ExactClamp/{shape}", 0)
-            sc = rate.get(f"BM_ExactClampScalar/{shape}", 0)
-            pt = rate.get(f"BM_PaperTable/{shape}", 0)
-            if not m:
-                continue
-            worst["check"] = min(worst["check"], ch / m)
-            worst["clamp"] = min(worst["clamp"], cl / m)
-            if pt:
-                worst["paper"] = min(worst["paper"], cl / pt)
-            self.w(f"| {shape} | {m:.3g} | {ch:.3g} | {ch / m:.2f} | {cl:.3g} | {cl / m:.2f} "
-                   f"| {sc:.3g} | {pt:.3g} | {cl / pt if pt else float('nan'):.1f}x |")
-        worst = {k: (v if v != inf else float("nan")) for k, v in worst.items()}
-        f30 = rate.get("BM_Frame30PerJoint", 0)
-        ns = 1e9 / f30 if f30 else float("nan")
-        self.w()
-        self.w(f"30-joint frames with a different limit per joint (BM_Frame30PerJoint, clamp): "
-               f"{f30:.3g} quaternions/s = **{ns:.2f} ns per quaternion**, "
-               f"{ns * 30:.0f} ns per frame ({1e9 / (ns * 30) / 1e6:.2f}M frames/s on one core).")
-        self.w()
-        cw = {"check": inf, "clamp": inf}
-        for shape in ("poly8", "poly64", "ellipse"):
-            m = cpu_rate.get(f"BM_Memcpy/{shape}", 0)
-            if m:
-                cw["check"] = min(cw["check"], cpu_rate.get(f"BM_ExactCheck/{shape}", 0) / m)
-                cw["clamp"] = min(cw["clamp"], cpu_rate.get(f"BM_ExactClamp/{shape}", 0) / m)
-        c30 = cpu_rate.get("BM_Frame30PerJoint", 0)
-        cns = 1e9 / c30 if c30 else float("nan")
-        self.w(f"By CPU time instead of wall time (items / cpu_time, the benchmark's JSON has "
-               f"both): worst exact check {cw['check']:.2f}x memcpy, worst exact clamp "
-               f"{cw['clamp']:.2f}x memcpy, 30-joint frames {cns:.2f} ns per quaternion.")
-        self.w()
-        self.summary += [
-            ("kernel: exact clamp, worst shape", f">= {KERNEL_CLAMP_X_MEMCPY}x memcpy",
-             f"{worst['clamp']:.2f}x (by CPU time {cw['clamp']:.2f}x)",
-             verdict(worst["clamp"] >= KERNEL_CLAMP_X_MEMCPY)),
-            ("kernel: exact check, worst shape", f">= {KERNEL_CHECK_X_MEMCPY}x memcpy",
-             f"{worst['check']:.2f}x (by CPU time {cw['check']:.2f}x)",
-             verdict(worst["check"] >= KERNEL_CHECK_X_MEMCPY)),
-            ("kernel: exact clamp / paper table, worst shape", f">= {KERNEL_X_PAPER:.0f}x",
-             f"{worst['paper']:.1f}x", verdict(worst["paper"] >= KERNEL_X_PAPER)),
-            ("kernel: 30-joint frames, per-joint limits", f"<= {KERNEL_NS_PER_QUAT_30} ns/quat",
-             f"{ns:.2f} ns (by CPU time {cns:.2f})", verdict(ns <= KERNEL_NS_PER_QUAT_30)),
-        ]
+        for t in targets:
+            label = t or "best"
+            self.w(f"### {label}")
+            self.w()
+            self.w("| workload | memcpy quats/s | exact check | x memcpy | exact clamp | x memcpy "
+                   "| scalar clamp | paper table | clamp / paper |")
+            self.w("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+            worst = {"check": inf, "clamp": inf, "paper": inf}
+            cw = {"check": inf, "clamp": inf}
+            motion = None
+            for shape in ("poly8", "poly64", "ellipse", "motion"):
+                m = rate.get(f"BM_Memcpy/{shape}", 0)
+                ch = rate.get(tn(f"BM_ExactCheck/{shape}", t), 0)
+                cl = rate.get(tn(f"BM_ExactClamp/{shape}", t), 0)
+                sc = rate.get(f"BM_ExactClampScalar/{shape}", 0)
+                pt = rate.get(f"BM_PaperTable/{shape}", 0)
+                if not m or not ch or not cl:
+                    continue
+                if shape == "motion":
+                    motion = (ch / m, cl / m)
+                else:
+                    worst["check"] = min(worst["check"], ch / m)
+                    worst["clamp"] = min(worst["clamp"], cl / m)
+                    if pt:
+                        worst["paper"] = min(worst["paper"], cl / pt)
+                    cm = cpu_rate.get(f"BM_Memcpy/{shape}", 0)
+                    if cm:
+                        cw["check"] = min(cw["check"],
+                                          cpu_rate.get(tn(f"BM_ExactCheck/{shape}", t), 0) / cm)
+                        cw["clamp"] = min(cw["clamp"],
+                                          cpu_rate.get(tn(f"BM_ExactClamp/{shape}", t), 0) / cm)
+                sct = f"{sc:.3g}" if sc else ""
+                ptt = f"{pt:.3g}" if pt else ""
+                cpt = f"{cl / pt:.1f}x" if pt else ""
+                self.w(f"| {shape} | {m:.3g} | {ch:.3g} | {ch / m:.2f} | {cl:.3g} | {cl / m:.2f} "
+                       f"| {sct} | {ptt} | {cpt} |")
+            worst = {k: (v if v != inf else float("nan")) for k, v in worst.items()}
+            cw = {k: (v if v != inf else float("nan")) for k, v in cw.items()}
+            self.w()
+            f30 = rate.get(tn("BM_Frame30PerJoint", t), 0)
+            ns = 1e9 / f30 if f30 else float("nan")
+            c30 = cpu_rate.get(tn("BM_Frame30PerJoint", t), 0)
+            cns = 1e9 / c30 if c30 else float("nan")
+            b30 = rate.get(tn("BM_Frame30OneByOne", t), 0)
+            bns = 1e9 / b30 if b30 else float("nan")
+            self.w(f"- 30-joint frames with a different limit per joint (BM_Frame30PerJoint, "
+                   f"clamp): **{ns:.2f} ns per quaternion** ({ns * 30:.0f} ns per frame, "
+                   f"{1e9 / (ns * 30) / 1e6:.2f}M frames/s on one core); by CPU time {cns:.2f} ns.")
+            self.w(f"- the same, one frame per call (BM_Frame30OneByOne): **{bns:.2f} ns per "
+                   f"quaternion**.")
+            one = {s: rate.get(f"BM_OnePerCall/{s}/{t}", 0) for s in ("poly8", "poly64", "ellipse")}
+            one_ns = {s: 1e9 / r for s, r in one.items() if r}
+            if one_ns:
+                self.w("- one quaternion per call, clamp (BM_OnePerCall, ns per call): " +
+                       ", ".join(f"{s} **{v:.0f}**" for s, v in one_ns.items()) + ".")
+            self.w(f"- by CPU time: worst exact check {cw['check']:.2f}x memcpy, worst exact "
+                   f"clamp {cw['clamp']:.2f}x memcpy.")
+            self.w()
+            tl = f" ({label})"
+            self.summary += [
+                ("kernel: exact clamp, worst shape" + tl, f">= {KERNEL_CLAMP_X_MEMCPY}x memcpy",
+                 f"{worst['clamp']:.2f}x (by CPU time {cw['clamp']:.2f}x)",
+                 verdict(worst["clamp"] >= KERNEL_CLAMP_X_MEMCPY)),
+                ("kernel: exact check, worst shape" + tl, f">= {KERNEL_CHECK_X_MEMCPY}x memcpy",
+                 f"{worst['check']:.2f}x (by CPU time {cw['check']:.2f}x)",
+                 verdict(worst["check"] >= KERNEL_CHECK_X_MEMCPY)),
+                ("kernel: exact clamp / paper table, worst shape" + tl, f">= {KERNEL_X_PAPER:.0f}x",
+                 f"{worst['paper']:.1f}x", verdict(worst["paper"] >= KERNEL_X_PAPER)),
+                ("kernel: 30-joint frames, per-joint limits" + tl,
+                 f"<= {KERNEL_NS_PER_QUAT_30} ns/quat", f"{ns:.2f} ns (by CPU time {cns:.2f})",
+                 verdict(ns <= KERNEL_NS_PER_QUAT_30)),
+                ("kernel: 30-joint frames, one frame per call" + tl,
+                 f"<= {KERNEL_NS_PER_QUAT_30_ONE_BY_ONE} ns/quat", f"{bns:.2f} ns",
+                 verdict(bns <= KERNEL_NS_PER_QUAT_30_ONE_BY_ONE)),
+            ]
+            if one_ns:
+                wv = max(one_ns.values())
+                self.summary.append(
+                    ("kernel: one quaternion per call, clamp, worst shape" + tl,
+                     f"<= {KERNEL_NS_ONE_PER_CALL} ns", f"{wv:.0f} ns",
+                     verdict(wv <= KERNEL_NS_ONE_PER_CALL)))
+            if motion:
+                self.summary.append(
+                    ("kernel: real motion, exact clamp" + tl, f">= {KERNEL_MOTION_CLAMP_X_MEMCPY}x memcpy",
+                     f"{motion[1]:.2f}x (check {motion[0]:.2f}x)",
+                     verdict(motion[1] >= KERNEL_MOTION_CLAMP_X_MEMCPY)))
         rt = os.path.join(self.data, "kernel_ratios.txt")
         if os.path.exists(rt):
             text = open(rt).read().strip()
