@@ -87,7 +87,7 @@ class StreamCase:
     def run(self):
         lru = OrderedDict()  # (set, subject) -> (History, per-joint tol)
         out = []
-        for seq, b in enumerate(self.batches):
+        for seq, b in enumerate(self.batches, start=1):  # seq 0 is unset on the wire
             joints = self.sets[b.limit_set]
             key = (b.limit_set, b.subject)
             before = lru.get(key)
