@@ -112,3 +112,73 @@ def test_command_line(tmp_path):
     assert failed.returncode == 1 and "FAIL twist_ranges" in failed.stdout
     unknown = run([dict(good, vector="no_such_vector")])
     assert unknown.returncode == 2
+
+
+# -- stream cases ---------------------------------------------------------------------
+
+def _stream_entries(case: vc.StreamCase, via: str = "Stream") -> dict:
+    """What a perfect runner would write for a stream case."""
+    batches = []
+    want = case.batches if via == "Stream" else [b for b in case.batches if b.unary_same]
+    for b in want:
+        if b.error is not None:
+            batches.append({"seq": b.seq, "error": {
+                "code": b.error["code"],
+                "message": " ".join(b.error["message_contains"])}})
+            continue
+        e = _expected_entry(b.expected)
+        del e["vector"], e["via"]
+        if b.expected.speed is not None:
+            e["speed_excess_deg_s"] = b.expected.speed.tolist()
+        e["seq"] = b.seq
+        batches.append(e)
+    return {"vector": case.name, "via": via, "batches": batches}
+
+
+@pytest.mark.parametrize("path", vc.stream_files(), ids=lambda p: p.stem)
+def test_the_reference_conforms_on_streams(path):
+    case = vc.load_stream(path)
+    for via in ("Stream", "Evaluate"):
+        assert vc.compare_stream(case, _stream_entries(case, via)) == []
+
+
+def test_each_stream_rule_can_fail():
+    case = vc.load_stream(vc.VECTORS_DIR / vc.STREAMS / "speed_errors.json")
+    good = _stream_entries(case)
+    assert vc.compare_stream(case, good) == []
+    answered = [i for i, b in enumerate(case.batches)
+                if b.error is None and b.expected.speed is not None and
+                (b.expected.status & vc.TOO_FAST).any()]
+    rejected = [i for i, b in enumerate(case.batches) if b.error is not None]
+    k = answered[0]
+    q = int(np.flatnonzero(case.batches[k].expected.status & vc.TOO_FAST)[0])
+    cases = []
+    bad = copy.deepcopy(good)  # the speed verdict
+    bad["batches"][k]["status"][q] &= ~vc.TOO_FAST
+    cases.append(("speed verdict", bad))
+    bad = copy.deepcopy(good)  # the speed excess
+    bad["batches"][k]["speed_excess_deg_s"][q] += 1.0
+    cases.append(("speed excess", bad))
+    bad = copy.deepcopy(good)  # speed excess where not too fast
+    z = int(np.flatnonzero((case.batches[k].expected.status & vc.TOO_FAST) == 0)[0])
+    bad["batches"][k]["speed_excess_deg_s"][z] = 5.0
+    cases.append(("not too fast but speed excess", bad))
+    bad = copy.deepcopy(good)  # a rejected batch answered
+    bad["batches"][rejected[0]] = dict(good["batches"][k], seq=case.batches[rejected[0]].seq)
+    cases.append(("expected the batch to be rejected", bad))
+    bad = copy.deepcopy(good)  # the message
+    bad["batches"][rejected[0]]["error"]["message"] = "no"
+    cases.append(("lacks", bad))
+    bad = copy.deepcopy(good)  # a batch missing
+    del bad["batches"][-1]
+    cases.append(("expected", bad))
+    bad = copy.deepcopy(good)  # bit 4 without timestamps
+    untimed = vc.load_stream(vc.VECTORS_DIR / vc.STREAMS / "speed_first_frames_and_gaps.json")
+    u = _stream_entries(untimed)
+    i = [n for n, b in enumerate(untimed.batches) if b.frame_time_us is None][0]
+    u["batches"][i]["status"][0] |= vc.TOO_FAST
+    cases.append(("unknown bits", (untimed, u)))
+    for what, entry in cases:
+        c, e = entry if isinstance(entry, tuple) else (case, entry)
+        fails = vc.compare_stream(c, e)
+        assert any(what in f for f in fails), (what, fails)

@@ -28,6 +28,20 @@ A results file (`"format": "jointlimits-results/1"`):
        "again": {"swing_excess_deg": [...], "twist_excess_deg": [...]}
      }, ...]}
 
+A stream case (tests/vectors/streams/*.json, `jointlimits-stream-vectors/1`)
+is one result entry per way it was run:
+
+       {"vector": "streams/<stem>", "via": "Stream" or "Evaluate",
+        "batches": [{"seq": int, ...the fields above..., "speed_excess_deg_s":
+                     [num, ...]},          # answered batches
+                    {"seq": int, "error": {"code": int, "message": str}},
+                    ...]}
+
+"Stream": every batch of the case, in order, on one Stream of a server
+started with the case's server_args; "Evaluate": each batch whose
+unary_same is true, alone through Evaluate (`again` for a clamped batch is
+the returned rotations evaluated again without timestamps).
+
 Numbers are JSON numbers or the strings "NaN", "Infinity", "-Infinity" (as in
 the protobuf JSON mapping). `again` is the runner's re-evaluation of the
 returned clamped rotations (same set, same projection, with excess), present
@@ -52,11 +66,14 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from jlref import INVALID_INPUT, RENORMALIZED, SWING_OUTSIDE, TWIST_OUTSIDE
+from jlref import (INVALID_INPUT, RENORMALIZED, SWING_OUTSIDE, TOO_FAST,
+                   TWIST_OUTSIDE)
 
 REPO = Path(__file__).resolve().parents[2]
 VECTORS_DIR = Path(os.environ.get("JOINTLIMITS_VECTORS_DIR") or REPO / "tests" / "vectors")
 RESULTS_FORMAT = "jointlimits-results/1"
+STREAM_FORMAT = "jointlimits-stream-vectors/1"
+STREAMS = "streams"  # the stream cases' subdirectory
 
 VERDICT = SWING_OUTSIDE | TWIST_OUTSIDE
 HYGIENE = RENORMALIZED | INVALID_INPUT
@@ -69,6 +86,10 @@ MAX_REPORTED = 15
 
 def vector_files(vectors_dir: Path = VECTORS_DIR) -> List[Path]:
     return sorted(Path(vectors_dir).glob("*.json"))
+
+
+def stream_files(vectors_dir: Path = VECTORS_DIR) -> List[Path]:
+    return sorted((Path(vectors_dir) / STREAMS).glob("*.json"))
 
 
 def _num(v) -> float:
@@ -101,6 +122,14 @@ class Vector:
     angle_tol: float
     norm_tol: float
     near_boundary_deg: float
+
+    # A stream case's batch (the speed rule): the expected speed excess
+    # (None: not asked for or no timestamps), where bit 4 may go either way,
+    # and the speed excess's tolerance.
+    speed: Optional[np.ndarray] = None
+    near_speed: Optional[np.ndarray] = None
+    speed_tol: Optional[np.ndarray] = None
+    timed: bool = False
 
     def tol(self, i: int) -> float:
         return max(self.angle_tol, self.loose_tol.get(i, 0.0))
@@ -184,19 +213,41 @@ def compare(v: Vector, got: dict) -> List[str]:
         fails.append("rotations returned but clamp not asked for")
     inputs = v.rotations.reshape(n, 4).astype(float)
 
+    speed = _field(got, "speed_excess_deg_s", n, fails)
+    if v.timed and v.report_excess:
+        if speed is None:
+            return fails + ["speed excess was asked for but not returned"]
+    elif speed is not None:
+        fails.append("speed excess returned but not asked for (or no timestamps)")
+    known = KNOWN_BITS | (TOO_FAST if v.timed else 0)
+
     for i in range(n):
         want, have = int(v.status[i]), int(status[i])
         invalid = bool(want & INVALID_INPUT)
         tol = v.tol(i)
         where = f"[{i}]"
         # 1. Status bits.
-        if have & ~KNOWN_BITS:
+        if have & ~known:
             fails.append(f"{where} status {have} has unknown bits")
         if (have & HYGIENE) != (want & HYGIENE):
             fails.append(f"{where} hygiene bits: status {have}, expected {want}")
         if not v.near_boundary[i] and (have & VERDICT) != (want & VERDICT):
             fails.append(f"{where} verdict: status {have}, expected {want}")
-        same = have == want
+        same = (have & ~TOO_FAST) == (want & ~TOO_FAST)
+
+        # 1b. The speed rule (stream cases): bit 4 and the speed excess.
+        if v.timed:
+            if not v.near_speed[i] and (have & TOO_FAST) != (want & TOO_FAST):
+                fails.append(f"{where} speed verdict: status {have}, expected {want}")
+            if speed is not None:
+                gv = speed[i]
+                if not (math.isfinite(gv) and gv >= 0):
+                    fails.append(f"{where} speed excess not finite and >= 0: {gv}")
+                elif not have & TOO_FAST and gv != 0:
+                    fails.append(f"{where} not too fast but speed excess {gv}")
+                elif have & want & TOO_FAST and abs(gv - v.speed[i]) > v.speed_tol[i]:
+                    fails.append(f"{where} speed excess {gv}, expected {v.speed[i]} "
+                                 f"(tol {v.speed_tol[i]})")
 
         # 2. Excess.
         if v.report_excess:
@@ -258,6 +309,123 @@ def compare(v: Vector, got: dict) -> List[str]:
     return fails
 
 
+@dataclass
+class StreamBatch:
+    """One FrameBatch of a stream case, and what it should get: `error`
+    (code and message_contains) or `expected` (a Vector of this batch)."""
+    seq: int
+    limit_set: str
+    subject: str
+    frames: int
+    joints: int
+    clamp: bool
+    projection: str
+    report_excess: bool
+    frame_time_us: Optional[List[int]]
+    rotations: np.ndarray  # (frames, joints, 4) float32
+    error: Optional[dict]
+    expected: Optional[Vector]
+    unary_same: bool
+
+
+@dataclass
+class StreamCase:
+    name: str  # "streams/<stem>"
+    server_args: List[str]
+    limit_sets: List[dict]
+    batches: List[StreamBatch]
+
+
+def load_stream(path: Path) -> StreamCase:
+    d = json.loads(Path(path).read_text())
+    assert d["format"] == STREAM_FORMAT, path
+    tol = d["tolerances"]
+    sets = {s["name"]: s for s in d["limit_sets"]}
+    batches = []
+    for b in d["batches"]:
+        F, J, opt = b["frame_count"], b["joint_count"], b["options"]
+        rot = np.array([_num(x) for x in b["rotations"]],
+                       dtype=np.float32).reshape(F, J, 4)
+        times = b.get("frame_time_us")
+        expected = None
+        if "expected" in b:
+            e, n = b["expected"], F * J
+            timed = times is not None
+            expected = Vector(
+                name=f"{path.stem}#{b['seq']}", limit_set=sets[b["limit_set"]],
+                frames=F, joints=J, rotations=rot, clamp=opt["clamp"],
+                projection=opt["projection"], report_excess=opt["report_excess"],
+                status=np.array(e["status"], dtype=np.uint8),
+                swing=_nums(e["swing_excess_deg"]) if opt["report_excess"] else None,
+                twist=_nums(e["twist_excess_deg"]) if opt["report_excess"] else None,
+                clamped=_nums(e["rotations"]).reshape(n, 4) if opt["clamp"] else None,
+                near_boundary=np.array(b["near_boundary"], bool),
+                near_180=np.array(b["near_180"], bool),
+                near_tie=np.array(b["near_tie"], bool),
+                loose_tol={int(k): float(t) for k, t in b["loose_tol_deg"].items()},
+                angle_tol=tol["angle_tol_deg"], norm_tol=tol["norm_tol"],
+                near_boundary_deg=tol["near_boundary_deg"],
+                speed=(_nums(e["speed_excess_deg_s"])
+                       if "speed_excess_deg_s" in e else None),
+                near_speed=np.array(b["near_speed"], bool),
+                speed_tol=_nums(b["speed_tol_deg_s"]) if timed else None,
+                timed=timed)
+            assert len(expected.status) == n, path
+        batches.append(StreamBatch(
+            seq=b["seq"], limit_set=b["limit_set"], subject=b["subject"],
+            frames=F, joints=J, clamp=opt["clamp"], projection=opt["projection"],
+            report_excess=opt["report_excess"], frame_time_us=times,
+            rotations=rot, error=b.get("error"), expected=expected,
+            unary_same=bool(b.get("unary_same"))))
+    return StreamCase(name=f"{STREAMS}/{Path(path).stem}",
+                      server_args=list(d["server_args"]),
+                      limit_sets=list(d["limit_sets"]), batches=batches)
+
+
+def compare_batch(b: StreamBatch, got: dict) -> List[str]:
+    """Failures of one batch's entry against the stream case's batch."""
+    if b.error is not None:
+        err = got.get("error")
+        if not isinstance(err, dict):
+            return [f"expected the batch to be rejected ({b.error['code']}), got an answer"]
+        fails = []
+        if err.get("code") != b.error["code"]:
+            fails.append(f"error code {err.get('code')}, expected {b.error['code']}")
+        message = str(err.get("message", ""))
+        for word in b.error["message_contains"]:
+            if word not in message:
+                fails.append(f"error message {message!r} lacks {word!r}")
+        extra = [k for k in got if k not in ("seq", "error")]
+        if extra:
+            fails.append(f"a rejected batch returned {extra}")
+        return fails
+    if "error" in got:
+        return [f"rejected: {got['error']}"]
+    return compare(b.expected, got)
+
+
+def compare_stream(case: StreamCase, got: dict) -> List[str]:
+    """Failures of one entry (a Stream or the Evaluate calls) of a stream
+    case."""
+    via = got.get("via")
+    entries = got.get("batches")
+    if not isinstance(entries, list):
+        return ["no batches"]
+    if via == "Stream":
+        want = case.batches
+    elif via == "Evaluate":
+        want = [b for b in case.batches if b.unary_same]
+    else:
+        return [f"via {via!r}: expected Stream or Evaluate"]
+    if [e.get("seq") for e in entries] != [b.seq for b in want]:
+        return [f"batches {[e.get('seq') for e in entries]}, expected "
+                f"{[b.seq for b in want]}"]
+    fails = []
+    for b, e in zip(want, entries):
+        fails += [f"batch {b.seq}: {f}" for f in compare_batch(b, e)]
+    return fails
+
+
 class ResultsError(Exception):
     """A malformed results file."""
 
@@ -272,17 +440,19 @@ def check_results(doc: dict, vectors_dir: Path = VECTORS_DIR) -> List[str]:
     results = doc.get("results")
     if not isinstance(results, list) or not results:
         raise ResultsError("no results")
-    vectors: Dict[str, Vector] = {}
+    vectors: Dict[str, object] = {}
     lines: List[str] = []
     for got in results:
         name = got.get("vector")
         path = Path(vectors_dir) / f"{name}.json"
         if not isinstance(name, str) or not path.is_file():
             raise ResultsError(f"result for unknown vector {name!r} (not in {vectors_dir})")
+        stream = name.startswith(STREAMS + "/")
         if name not in vectors:
-            vectors[name] = load_vector(path)
+            vectors[name] = load_stream(path) if stream else load_vector(path)
         label = f"{name} ({runner}{', ' + got['via'] if got.get('via') else ''})"
-        fails = compare(vectors[name], got)
+        fails = (compare_stream(vectors[name], got) if stream
+                 else compare(vectors[name], got))
         if fails:
             lines.append(f"FAIL {label}: {len(fails)} mismatches")
             lines.extend("  " + f for f in fails[:MAX_REPORTED])
