@@ -98,8 +98,58 @@ VectorCase LoadVectorCase(const std::string& path) {
   return v;
 }
 
+StreamCase LoadStreamCase(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  const json doc = json::parse(in);
+  if (doc.at("format") != "jointlimits-stream-vectors/1") {
+    throw std::runtime_error(path + ": unknown format");
+  }
+  StreamCase c;
+  c.name = "streams/" + std::filesystem::path(path).stem().string();
+  for (const json& a : doc.at("server_args")) {
+    c.server_args.push_back(a.get<std::string>());
+  }
+  for (const json& ls : doc.at("limit_sets")) {
+    absl::StatusOr<v1::LimitSet> set = wire::ParseLimitSetJson(ls.dump());
+    if (!set.ok()) {
+      throw std::runtime_error(path + ": " +
+                               std::string(set.status().message()));
+    }
+    c.limit_sets.push_back(*std::move(set));
+  }
+  for (const json& b : doc.at("batches")) {
+    v1::FrameBatch batch;
+    batch.set_seq(b.at("seq").get<uint64_t>());
+    batch.set_limit_set(b.at("limit_set").get<std::string>());
+    batch.set_subject(b.at("subject").get<std::string>());
+    batch.set_frame_count(b.at("frame_count").get<uint32_t>());
+    const json& opt = b.at("options");
+    batch.set_clamp(opt.at("clamp").get<bool>());
+    batch.set_report_excess(opt.at("report_excess").get<bool>());
+    v1::Projection projection;
+    if (!v1::Projection_Parse(opt.at("projection").get<std::string>(),
+                              &projection)) {
+      throw std::runtime_error(path + ": unknown projection");
+    }
+    batch.set_projection(projection);
+    if (b.contains("frame_time_us")) {
+      for (const json& t : b.at("frame_time_us")) {
+        batch.add_frame_time_us(t.get<int64_t>());
+      }
+    }
+    for (const json& x : b.at("rotations")) {
+      batch.add_rotations(static_cast<float>(JsonNumber(x)));
+    }
+    c.batches.push_back(std::move(batch));
+    c.unary_same.push_back(b.value("unary_same", false));
+  }
+  return c;
+}
+
 std::vector<std::string> ListVectorFiles(const std::string& dir) {
   std::vector<std::string> out;
+  if (!std::filesystem::is_directory(dir)) return out;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().extension() == ".json") out.push_back(e.path().string());
   }
@@ -107,11 +157,11 @@ std::vector<std::string> ListVectorFiles(const std::string& dir) {
   return out;
 }
 
-void ResultsFile::Add(const VectorCase& vector, const Got& got) {
-  json r = {{"vector", vector.name},
-            {"via", got.via},
-            {"status", got.status},
-            {"violating_frames", got.violating_frames}};
+namespace {
+
+/// The fields of `got` for a results file (vector_check.py's format).
+json GotFields(const Got& got) {
+  json r = {{"status", got.status}, {"violating_frames", got.violating_frames}};
   if (!got.swing_excess_deg.empty())
     r["swing_excess_deg"] = Nums(got.swing_excess_deg);
   if (!got.twist_excess_deg.empty())
@@ -122,7 +172,36 @@ void ResultsFile::Add(const VectorCase& vector, const Got& got) {
     r["again"] = {{"swing_excess_deg", Nums(got.again_swing_excess_deg)},
                   {"twist_excess_deg", Nums(got.again_twist_excess_deg)}};
   }
+  if (!got.speed_excess_deg_s.empty()) {
+    r["speed_excess_deg_s"] = Nums(got.speed_excess_deg_s);
+  }
+  return r;
+}
+
+}  // namespace
+
+void ResultsFile::Add(const VectorCase& vector, const Got& got) {
+  json r = GotFields(got);
+  r["vector"] = vector.name;
+  r["via"] = got.via;
   results_.push_back(std::move(r));
+}
+
+void ResultsFile::AddStream(const StreamCase& c, const std::string& via,
+                            const std::vector<Got>& batches) {
+  json list = json::array();
+  for (const Got& got : batches) {
+    json b;
+    if (got.rejected) {
+      b = {{"error",
+            {{"code", got.error_code}, {"message", got.error_message}}}};
+    } else {
+      b = GotFields(got);
+    }
+    b["seq"] = got.seq;
+    list.push_back(std::move(b));
+  }
+  results_.push_back({{"vector", c.name}, {"via", via}, {"batches", list}});
 }
 
 void ResultsFile::Write(const std::string& path) const {

@@ -41,14 +41,37 @@ VectorCase LoadVectorCase(const std::string& path);
 /// The *.json files of `dir`, sorted.
 std::vector<std::string> ListVectorFiles(const std::string& dir);
 
-/// What a runner got for one vector: the fields it got back (an empty vector
-/// is a field not returned) and its re-evaluation of the clamped rotations.
+/// A stream case's input (tests/vectors/streams/*.json): the server flags,
+/// the sets to put, and the batches (seq, set, subject, timestamps,
+/// rotations, options) in order.
+struct StreamCase {
+  /// "streams/<stem>", which names it in a results file.
+  std::string name;
+  std::vector<std::string> server_args;
+  std::vector<v1::LimitSet> limit_sets;
+  std::vector<v1::FrameBatch> batches;
+  /// Per batch: whether it alone through Evaluate gets the same answer.
+  std::vector<bool> unary_same;
+};
+
+/// Parses one stream case's input; throws std::runtime_error when it is
+/// malformed.
+StreamCase LoadStreamCase(const std::string& path);
+
+/// What a runner got for one vector (or one batch of a stream case): the
+/// fields it got back (an empty vector is a field not returned), its
+/// re-evaluation of the clamped rotations, or the batch's rejection.
 struct Got {
   std::string via;
   std::vector<uint8_t> status;
   uint32_t violating_frames = 0;
   std::vector<float> swing_excess_deg, twist_excess_deg, rotations;
   std::vector<float> again_swing_excess_deg, again_twist_excess_deg;
+  std::vector<float> speed_excess_deg_s;
+  uint64_t seq = 0;  // a stream case's batch
+  bool rejected = false;
+  int error_code = 0;
+  std::string error_message;
 };
 
 /// A results file (`jointlimits-results/1`, see vector_check.py).
@@ -56,6 +79,10 @@ class ResultsFile {
  public:
   explicit ResultsFile(std::string runner) : runner_(std::move(runner)) {}
   void Add(const VectorCase& vector, const Got& got);
+  /// A stream case run one way (`via`: "Stream" or "Evaluate"), one Got per
+  /// batch.
+  void AddStream(const StreamCase& c, const std::string& via,
+                 const std::vector<Got>& batches);
   size_t size() const { return results_.size(); }
   /// Writes the file; throws std::runtime_error when it cannot.
   void Write(const std::string& path) const;

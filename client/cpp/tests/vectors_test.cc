@@ -136,6 +136,98 @@ TEST(VectorsTest, ThroughEvaluateAndStream) {
   EXPECT_EQ(outcome.exit_code, 0) << outcome.output;
 }
 
+// A stream case's batch result as the checker wants it (the clamped
+// outputs re-evaluated, without timestamps).
+Got FromBatchResult(const conformance::StreamCase& c, size_t b,
+                    const v1::FrameResult& r, Client& client,
+                    const std::string& via) {
+  const v1::FrameBatch& batch = c.batches[b];
+  Got got;
+  got.seq = batch.seq();
+  if (r.has_error() && r.error().code() != 0) {
+    got.rejected = true;
+    got.error_code = r.error().code();
+    got.error_message = r.error().message();
+    return got;
+  }
+  got.status.assign(r.status().begin(), r.status().end());
+  got.violating_frames = r.violating_frames();
+  got.swing_excess_deg.assign(r.swing_excess_deg().begin(),
+                              r.swing_excess_deg().end());
+  got.twist_excess_deg.assign(r.twist_excess_deg().begin(),
+                              r.twist_excess_deg().end());
+  got.speed_excess_deg_s.assign(r.speed_excess_deg_s().begin(),
+                                r.speed_excess_deg_s().end());
+  got.rotations.assign(r.rotations().begin(), r.rotations().end());
+  if (batch.clamp() && !got.rotations.empty()) {
+    auto again = client.Evaluate(
+        batch.limit_set(), batch.frame_count(), got.rotations,
+        {.projection = batch.projection(), .report_excess = true});
+    EXPECT_TRUE(again.ok()) << c.name << " batch " << batch.seq() << " via "
+                            << via << ": " << again.status();
+    if (again.ok()) {
+      got.again_swing_excess_deg.assign(again->swing_excess_deg().begin(),
+                                        again->swing_excess_deg().end());
+      got.again_twist_excess_deg.assign(again->twist_excess_deg().begin(),
+                                        again->twist_excess_deg().end());
+    }
+  }
+  return got;
+}
+
+// The stream cases (tests/vectors/streams/: subjects, timestamps, the speed
+// rule): each on a server of its own started with the case's flags, every
+// batch on one StreamSession (one at a time: the speed rule's histories
+// depend on the order), and the batches that say so alone through Evaluate.
+TEST(VectorsTest, StreamCases) {
+  const auto files = conformance::ListVectorFiles(VectorDir() + "/streams");
+  ASSERT_GE(files.size(), 5u) << VectorDir() << "/streams";
+  ResultsFile results("C++ client");
+  for (const std::string& file : files) {
+    conformance::StreamCase c;
+    try {
+      c = conformance::LoadStreamCase(file);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << e.what();
+      continue;
+    }
+    auto server = TestServer::Start(false, c.server_args);
+    ASSERT_TRUE(server.ok()) << c.name << ": " << server.status();
+    auto client = Client::Connect({.address = (*server)->address()});
+    ASSERT_TRUE(client.ok());
+    for (const v1::LimitSet& set : c.limit_sets) {
+      auto stored = (*client)->Put(set);
+      ASSERT_TRUE(stored.ok()) << c.name << ": " << stored.status();
+    }
+    auto session = (*client)->OpenStream({.window = 1});
+    ASSERT_TRUE(session.ok()) << session.status();
+    std::vector<Got> streamed, unary;
+    for (size_t b = 0; b < c.batches.size(); ++b) {
+      auto seq = (*session)->Send(c.batches[b]);
+      ASSERT_TRUE(seq.ok()) << c.name << ": " << seq.status();
+      auto r = (*session)->Next();
+      ASSERT_TRUE(r.ok()) << c.name << ": " << r.status();
+      EXPECT_EQ(r->seq(), c.batches[b].seq());
+      streamed.push_back(FromBatchResult(c, b, *r, **client, "Stream"));
+    }
+    EXPECT_TRUE((*session)->Finish().ok());
+    for (size_t b = 0; b < c.batches.size(); ++b) {
+      if (!c.unary_same[b]) continue;
+      auto r = (*client)->Evaluate(c.batches[b]);
+      ASSERT_TRUE(r.ok()) << c.name << ": " << r.status();
+      unary.push_back(FromBatchResult(c, b, *r, **client, "Evaluate"));
+    }
+    results.AddStream(c, "Stream", streamed);
+    results.AddStream(c, "Evaluate", unary);
+  }
+  tests::TempDir dir;
+  const std::string path = dir.File("stream_results.json");
+  results.Write(path);
+  const conformance::CheckOutcome outcome =
+      conformance::RunChecker(path, VectorDir());
+  EXPECT_EQ(outcome.exit_code, 0) << outcome.output;
+}
+
 TEST(VectorFilesTest, EnoughOfThem) {
   // An empty or misplaced vector directory must not pass vacuously.
   EXPECT_GE(conformance::ListVectorFiles(VectorDir()).size(), 20u)

@@ -186,8 +186,9 @@ func got(t *testing.T, c *jointlimits.Client, v *vector, r *pb.FrameResult, via 
 	return out
 }
 
-// check has the checker judge the results.
-func check(t *testing.T, results []result) {
+// check has the checker judge the results (results, or the stream cases'
+// streamResults).
+func check[R any](t *testing.T, results []R) {
 	path := filepath.Join(t.TempDir(), "results.json")
 	doc, err := json.Marshal(map[string]any{"format": "jointlimits-results/1", "runner": "Go client", "results": results})
 	if err != nil {

@@ -1,7 +1,9 @@
 """Every conformance vector through the Python client against a real server:
 what the client gets is held to the vector by the one checker
 (tests/reference/vector_check.py), with the tolerances of the vector files.
-This runner holds no rule and no tolerance."""
+This runner holds no rule and no tolerance. The stream cases
+(tests/vectors/streams/: subjects, timestamps, the speed rule) each run on
+a server of their own, started with the case's server_args."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jointlimits import Batch, Projection
+from jointlimits import Batch, Client, Projection
 
 REPO = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(REPO / "tests" / "reference"))
@@ -20,6 +22,7 @@ import vector_check  # noqa: E402
 
 VECTORS_DIR = Path(os.environ.get("JOINTLIMITS_VECTORS_DIR") or REPO / "tests" / "vectors")
 FILES = vector_check.vector_files(VECTORS_DIR)
+STREAM_FILES = vector_check.stream_files(VECTORS_DIR)
 
 
 def _projection(name: str) -> Projection:
@@ -98,3 +101,58 @@ def test_every_vector_through_one_stream(client):
     assert [r.seq for r in results] == list(range(1, len(vectors) + 1))
     for v, r in zip(vectors, results):
         _judge(v, _got(client, v, r, "stream"))
+
+
+def test_stream_cases_are_there():
+    assert len(STREAM_FILES) >= 5, f"too few stream cases in {VECTORS_DIR}"
+
+
+def _batch_got(client, b, r):
+    """A stream case's batch entry for what the client got."""
+    if r.error is not None:
+        return {"seq": b.seq, "error": {"code": r.error.code.value[0],
+                                        "message": r.error.details}}
+    v = b.expected
+    got = _got(client, v, r, "stream")
+    del got["vector"], got["via"]
+    if r.speed_excess_deg_s is not None:
+        got["speed_excess_deg_s"] = _listed(r.speed_excess_deg_s)
+    got["seq"] = b.seq
+    return got
+
+
+@pytest.mark.parametrize("path", STREAM_FILES, ids=[p.stem for p in STREAM_FILES])
+def test_stream_case(tmp_path, path):
+    from conftest import Server
+    case = vector_check.load_stream(path)
+    server = Server(tmp_path / "data", args=case.server_args).start()
+    try:
+        with Client(server.addr, timeout=30.0) as client:
+            for ls in case.limit_sets:
+                client.put(ls)
+            batches = (Batch(b.limit_set, b.rotations, b.clamp,
+                             _projection(b.projection), b.report_excess,
+                             subject=b.subject, frame_time_us=b.frame_time_us)
+                       for b in case.batches)
+            results = list(client.stream(batches, raise_errors=False))
+            assert len(results) == len(case.batches)
+            entries = {"vector": case.name, "via": "Stream",
+                       "batches": [_batch_got(client, b, r)
+                                   for b, r in zip(case.batches, results)]}
+            unary = []
+            for b in case.batches:
+                if not b.unary_same:
+                    continue
+                r = client.evaluate(b.limit_set, b.rotations, clamp=b.clamp,
+                                    projection=_projection(b.projection),
+                                    report_excess=b.report_excess,
+                                    subject=b.subject,
+                                    frame_time_us=b.frame_time_us)
+                unary.append(_batch_got(client, b, r))
+            evaluated = {"vector": case.name, "via": "Evaluate", "batches": unary}
+    finally:
+        server.stop()
+    for entry in (entries, evaluated):
+        fails = vector_check.compare_stream(case, entry)
+        assert not fails, (f"{case.name} ({entry['via']}): {len(fails)} mismatches\n"
+                           + "\n".join(fails[:vector_check.MAX_REPORTED]))
