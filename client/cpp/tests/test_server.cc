@@ -121,8 +121,6 @@ absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
     options.address = server->address_;
     options.timeout = absl::Milliseconds(500);
     options.tls = tls;
-    auto client = Client::Connect(options);
-    if (!client.ok()) return client.status();
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::seconds(30);
     bool exited = false;
@@ -133,6 +131,11 @@ absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
         server->pid_ = -1;
         break;
       }
+      // A fresh channel per probe: one that was refused before the server
+      // listened would wait out gRPC's reconnect backoff (1 s, then 1.6 s,
+      // ...), about 5 s per server.
+      auto client = Client::Connect(options);
+      if (!client.ok()) return client.status();
       auto health = (*client)->Health();
       if (health.ok() && *health == ServingStatus::kServing) return server;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -156,11 +156,6 @@ func TestMain(m *testing.M) {
 }
 
 func (s *testServer) waitServing(timeout time.Duration, dial ...grpc.DialOption) bool {
-	c, err := jointlimits.Dial(s.Addr, dial...)
-	if err != nil {
-		return false
-	}
-	defer c.Close()
 	deadline := time.Now().Add(timeout)
 	for time.Now().Before(deadline) {
 		select {
@@ -168,9 +163,16 @@ func (s *testServer) waitServing(timeout time.Duration, dial ...grpc.DialOption)
 			return false // exited (e.g. lost a race for the port)
 		default:
 		}
+		// A fresh connection per probe: one refused before the server
+		// listened would wait out gRPC's reconnect backoff (about 5 s).
+		c, err := jointlimits.Dial(s.Addr, dial...)
+		if err != nil {
+			return false
+		}
 		ctx, cancel := context.WithTimeout(context.Background(), 500*time.Millisecond)
 		st, err := c.Health(ctx, "")
 		cancel()
+		c.Close()
 		if err == nil && st == healthpb.HealthCheckResponse_SERVING {
 			return true
 		}

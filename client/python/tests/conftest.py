@@ -59,15 +59,18 @@ class Server:
 
     def _wait_ready(self, timeout: float) -> bool:
         deadline = time.monotonic() + timeout
-        with jointlimits.Client(self.addr, timeout=1.0, **self.client_kwargs) as c:
-            while time.monotonic() < deadline:
-                if self.proc.poll() is not None:
-                    return False
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                return False
+            # A fresh channel per probe: one refused before the server
+            # listened would wait out gRPC's reconnect backoff (about 5 s).
+            with jointlimits.Client(self.addr, timeout=1.0, **self.client_kwargs) as c:
                 try:
                     c.list()
                     return True
                 except jointlimits.JointLimitsError:
-                    time.sleep(0.05)
+                    pass
+            time.sleep(0.05)
         return False
 
     def stop(self) -> None:
