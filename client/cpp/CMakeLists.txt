@@ -1,15 +1,18 @@
 # The C++ client: the library jointlimits_client (jointlimits::client::Client)
 # and the CLI `jointlimits`.
 
-# grpc.health.v1: jointlimits_health_proto (proto/CMakeLists.txt).
-add_library(jointlimits_client src/client.cc src/security.cc)
+# Every RPC goes through a ServiceStub (service_stub.h: the generated stubs by
+# default, a mock in the unit tests). grpc.health.v1: jointlimits_health_proto
+# (proto/CMakeLists.txt), public since service_stub.h names its messages.
+add_library(jointlimits_client src/client.cc src/security.cc src/service_stub.cc)
 add_library(jointlimits::client ALIAS jointlimits_client)
 target_include_directories(jointlimits_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(jointlimits_client
-  PUBLIC jointlimits_proto gRPC::grpc++ protobuf::libprotobuf
-         absl::status absl::statusor absl::time absl::function_ref absl::strings
-  PRIVATE jointlimits_health_proto jointlimits_wire)
+  PUBLIC jointlimits_proto jointlimits_health_proto gRPC::grpc++
+         protobuf::libprotobuf absl::status absl::statusor absl::time
+         absl::function_ref absl::strings
+  PRIVATE jointlimits_wire)
 set_target_properties(jointlimits_client PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The CLI. Local evaluation (--limits) goes through core/ with the one

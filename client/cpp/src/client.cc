@@ -4,7 +4,6 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "grpcpp/support/channel_arguments.h"
 #include "src/security.h"
@@ -87,11 +86,8 @@ std::string LimitSetToJson(const v1::LimitSet& set) {
 // ---------------------------------------------------------------------------
 // StreamSession
 
-StreamSession::StreamSession(
-    std::unique_ptr<grpc::ClientContext> context,
-    std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch, v1::FrameResult>>
-        stream,
-    size_t window)
+StreamSession::StreamSession(std::unique_ptr<grpc::ClientContext> context,
+                             std::unique_ptr<FrameStream> stream, size_t window)
     : context_(std::move(context)),
       stream_(std::move(stream)),
       window_(window < 1 ? 1 : window) {
@@ -282,8 +278,10 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(ClientOptions options) {
 Client::Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options)
     : options_(std::move(options)),
       channel_(std::move(channel)),
-      limit_sets_(v1::LimitSets::NewStub(channel_)),
-      constraints_(v1::Constraints::NewStub(channel_)) {}
+      stub_(MakeGrpcServiceStub(channel_)) {}
+
+Client::Client(std::shared_ptr<ServiceStub> stub, ClientOptions options)
+    : options_(std::move(options)), stub_(std::move(stub)) {}
 
 Client::~Client() = default;
 
@@ -310,7 +308,7 @@ absl::StatusOr<v1::LimitSet> Client::Put(const v1::LimitSet& set,
   v1::LimitSet response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status = limit_sets_->PutLimitSet(&context, request, &response);
+  grpc::Status status = stub_->PutLimitSet(context, request, &response);
   if (!status.ok()) return FromGrpc(status, "PutLimitSet");
   return response;
 }
@@ -321,7 +319,7 @@ absl::StatusOr<v1::LimitSet> Client::Get(std::string_view name) {
   v1::LimitSet response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status = limit_sets_->GetLimitSet(&context, request, &response);
+  grpc::Status status = stub_->GetLimitSet(context, request, &response);
   if (!status.ok()) return FromGrpc(status, "GetLimitSet");
   return response;
 }
@@ -331,8 +329,7 @@ absl::StatusOr<std::vector<v1::LimitSet>> Client::List() {
   v1::ListLimitSetsResponse response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status =
-      limit_sets_->ListLimitSets(&context, request, &response);
+  grpc::Status status = stub_->ListLimitSets(context, request, &response);
   if (!status.ok()) return FromGrpc(status, "ListLimitSets");
   std::vector<v1::LimitSet> sets;
   sets.reserve(response.limit_sets_size());
@@ -350,8 +347,7 @@ absl::StatusOr<uint64_t> Client::Delete(std::string_view name,
   v1::DeleteLimitSetResponse response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status =
-      limit_sets_->DeleteLimitSet(&context, request, &response);
+  grpc::Status status = stub_->DeleteLimitSet(context, request, &response);
   if (!status.ok()) return FromGrpc(status, "DeleteLimitSet");
   return response.deleted_version();
 }
@@ -360,7 +356,7 @@ absl::StatusOr<v1::FrameResult> Client::Evaluate(const v1::FrameBatch& batch) {
   v1::FrameResult response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status = constraints_->Evaluate(&context, batch, &response);
+  grpc::Status status = stub_->Evaluate(context, batch, &response);
   if (!status.ok()) return FromGrpc(status, "Evaluate");
   return response;
 }
@@ -382,7 +378,7 @@ absl::StatusOr<std::unique_ptr<StreamSession>> Client::OpenStream(
   }
   context->set_wait_for_ready(options_.wait_for_ready);
   Authorize(context.get());
-  auto stream = constraints_->Stream(context.get());
+  std::unique_ptr<FrameStream> stream = stub_->Stream(*context);
   if (stream == nullptr) {
     return absl::InternalError("Stream: could not start the call");
   }
@@ -419,13 +415,12 @@ absl::Status Client::EvaluateStream(
 }
 
 absl::StatusOr<ServingStatus> Client::Health(std::string_view service) {
-  auto stub = grpc::health::v1::Health::NewStub(channel_);
   grpc::health::v1::HealthCheckRequest request;
   request.set_service(std::string(service));
   grpc::health::v1::HealthCheckResponse response;
   grpc::ClientContext context;
   PrepareUnary(&context);
-  grpc::Status status = stub->Check(&context, request, &response);
+  grpc::Status status = stub_->Check(context, request, &response);
   if (!status.ok()) return FromGrpc(status, "Health.Check");
   switch (response.status()) {
     case grpc::health::v1::HealthCheckResponse::SERVING:
@@ -440,7 +435,7 @@ absl::StatusOr<ServingStatus> Client::Health(std::string_view service) {
 }
 
 bool Client::WaitForConnected(absl::Duration timeout) {
-  return channel_->WaitForConnected(DeadlineAfter(timeout));
+  return stub_->WaitForConnected(DeadlineAfter(timeout));
 }
 
 }  // namespace jointlimits::client

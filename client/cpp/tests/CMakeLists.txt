@@ -1,6 +1,14 @@
-# The C++ client's tests: one GoogleTest binary that starts real
-# jointlimits-server processes on free loopback ports with temporary data
-# directories, and runs the `jointlimits` CLI as a process.
+# The C++ client's tests. Unit tests: the Client over a GMock ServiceStub
+# (mock_service_stub.h), no server. Integration tests: one GoogleTest binary
+# that starts real jointlimits-server processes on free loopback ports with
+# temporary data directories, and runs the `jointlimits` CLI as a process.
+add_executable(jointlimits_client_unit_test client_unit_test.cc)
+target_link_libraries(jointlimits_client_unit_test PRIVATE
+  jointlimits_client GTest::gmock GTest::gtest_main absl::strings)
+target_compile_options(jointlimits_client_unit_test PRIVATE -Wno-missing-field-initializers)
+add_test(NAME client.cpp.unit COMMAND jointlimits_client_unit_test)
+set_tests_properties(client.cpp.unit PROPERTIES LABELS "client;unit" TIMEOUT 300)
+
 add_executable(jointlimits_client_test
   test_server.cc
   client_test.cc

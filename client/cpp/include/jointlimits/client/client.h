@@ -34,8 +34,7 @@
 #include "grpcpp/channel.h"
 #include "grpcpp/client_context.h"
 #include "grpcpp/security/credentials.h"
-#include "grpcpp/support/sync_stream.h"
-#include "jointlimits/v1/jointlimits.grpc.pb.h"
+#include "jointlimits/client/service_stub.h"
 #include "jointlimits/v1/jointlimits.pb.h"
 
 namespace jointlimits::client {
@@ -199,19 +198,15 @@ class StreamSession {
 
  private:
   friend class Client;
-  StreamSession(
-      std::unique_ptr<grpc::ClientContext> context,
-      std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch, v1::FrameResult>>
-          stream,
-      size_t window);
+  StreamSession(std::unique_ptr<grpc::ClientContext> context,
+                std::unique_ptr<FrameStream> stream, size_t window);
   void ReadLoop();
   // Joins the reader and calls the stream's Finish once; returns the call's
   // status (with the session's own INTERNAL errors). Caller must not hold mu_.
   absl::Status FinishCall();
 
   std::unique_ptr<grpc::ClientContext> context_;
-  std::unique_ptr<grpc::ClientReaderWriter<v1::FrameBatch, v1::FrameResult>>
-      stream_;
+  std::unique_ptr<FrameStream> stream_;
   const size_t window_;
   uint64_t next_seq_ = 1;     // sender only
   bool send_closed_ = false;  // sender only
@@ -237,8 +232,13 @@ class Client {
   /// call does). INVALID_ARGUMENT for an empty address.
   static absl::StatusOr<std::unique_ptr<Client>> Connect(
       ClientOptions options = {});
-  /// Uses an existing channel (options.address and credentials are ignored).
+  /// Uses an existing channel (options.address, credentials, tls and
+  /// load_balancing are ignored).
   Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options);
+  /// Makes every call through `stub` (not null), e.g. a test's mock; of
+  /// `options`, the timeout, wait_for_ready and token apply. channel() is
+  /// null.
+  Client(std::shared_ptr<ServiceStub> stub, ClientOptions options);
   ~Client();
 
   /// Creates or replaces a set; returns it as stored (with its new version).
@@ -278,6 +278,7 @@ class Client {
   /// Waits until the channel is connected; false when `timeout` passes.
   bool WaitForConnected(absl::Duration timeout);
 
+  /// The channel the calls go on (null for a Client made from a stub).
   const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
   const ClientOptions& options() const { return options_; }
 
@@ -288,8 +289,7 @@ class Client {
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
-  std::unique_ptr<v1::LimitSets::Stub> limit_sets_;
-  std::unique_ptr<v1::Constraints::Stub> constraints_;
+  std::shared_ptr<ServiceStub> stub_;
 };
 
 }  // namespace jointlimits::client
