@@ -18,6 +18,7 @@ namespace jointlimits::client {
 namespace {
 
 using testing::CliResult;
+using testing::Describe;
 using testing::ReadFile;
 using testing::RunCli;
 using testing::SourceDir;
@@ -27,11 +28,6 @@ using testing::WriteFile;
 
 std::string Clip(const std::string& file) {
   return SourceDir() + "/data/mocap/" + file;
-}
-
-std::string Describe(const CliResult& r) {
-  return absl::StrCat("exit ", r.exit_code, "\nstdout:\n", r.out, "\nstderr:\n",
-                      r.err);
 }
 
 std::vector<std::string> Lines(const std::string& text) {

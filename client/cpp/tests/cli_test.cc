@@ -19,6 +19,7 @@ namespace jointlimits::client {
 namespace {
 
 using testing::CliResult;
+using testing::Describe;
 using testing::ReadFile;
 using testing::RunCli;
 using testing::SourceDir;
@@ -29,11 +30,6 @@ using testing::WriteFile;
 constexpr double kPi = 3.14159265358979323846;
 
 std::string Examples() { return SourceDir() + "/examples/human_skeleton.json"; }
-
-std::string Describe(const CliResult& r) {
-  return absl::StrCat("exit ", r.exit_code, "\nstdout:\n", r.out, "\nstderr:\n",
-                      r.err);
-}
 
 // "x,y,z,w" of the rotation by deg about a unit axis.
 std::string AxisAngle(double ax, double ay, double az, double deg) {
@@ -85,19 +81,9 @@ std::string SkeletonPoses() {
                       "2,r_knee,0,0,0,0\n", "2,l_knee,0,0,0,2\n");
 }
 
-class CliTest : public ::testing::Test {
+// The shared server, driven through the CLI.
+class CliTest : public testing::ServerTest {
  protected:
-  static void SetUpTestSuite() {
-    auto server = TestServer::Start();
-    ASSERT_TRUE(server.ok()) << server.status();
-    server_ = server->release();
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  void SetUp() override { ASSERT_NE(server_, nullptr); }
-
   CliResult Run(std::vector<std::string> args) {
     args.insert(args.begin(), {"--addr", server_->address()});
     return RunCli(args);
@@ -107,10 +93,8 @@ class CliTest : public ::testing::Test {
     ASSERT_EQ(r.exit_code, 0) << Describe(r);
   }
 
-  static TestServer* server_;
   TempDir dir_;
 };
-TestServer* CliTest::server_ = nullptr;
 
 TEST_F(CliTest, Health) {
   CliResult r = Run({"health"});

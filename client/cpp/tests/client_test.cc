@@ -56,28 +56,7 @@ bool SameLimits(v1::LimitSet a, v1::LimitSet b) {
   return google::protobuf::util::MessageDifferencer::Equals(a, b);
 }
 
-class ClientTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    auto server = TestServer::Start();
-    ASSERT_TRUE(server.ok()) << server.status();
-    server_ = server->release();
-  }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  void SetUp() override {
-    ASSERT_NE(server_, nullptr);
-    auto client = Client::Connect({.address = server_->address()});
-    ASSERT_TRUE(client.ok()) << client.status();
-    client_ = *std::move(client);
-  }
-
-  static TestServer* server_;
-  std::unique_ptr<Client> client_;
-};
-TestServer* ClientTest::server_ = nullptr;
+using ClientTest = testing::ServerTest;
 
 TEST_F(ClientTest, HealthIsServing) {
   auto status = client_->Health();

@@ -19,6 +19,7 @@ namespace jointlimits::client {
 namespace {
 
 using testing::CliResult;
+using testing::Describe;
 using testing::RunCli;
 using testing::SourceDir;
 using testing::TempDir;
@@ -28,11 +29,6 @@ using testing::WriteFile;
 constexpr char kRead[] = "read-token-0123456789abcdef";
 constexpr char kAdmin[] = "admin-token-0123456789abcdef";
 constexpr char kWrong[] = "wrong-token-0123456789abcdef";
-
-std::string Describe(const CliResult& r) {
-  return absl::StrCat("exit ", r.exit_code, "\nstdout: ", r.out,
-                      "\nstderr: ", r.err);
-}
 
 /// The server tests' PKI (tests/server/jltls.py, openssl): ca signs server
 /// (for 127.0.0.1 and localhost) and client; rogue signs rogue_client.

@@ -47,30 +47,17 @@ std::vector<float> RandomRotations(size_t count, uint32_t seed) {
   return out;
 }
 
-class StreamTest : public ::testing::Test {
+// The shared server, with the set "two" stored.
+class StreamTest : public testing::ServerTest {
  protected:
   static void SetUpTestSuite() {
-    auto server = TestServer::Start();
-    ASSERT_TRUE(server.ok()) << server.status();
-    server_ = server->release();
+    ServerTest::SetUpTestSuite();
+    ASSERT_NE(server_, nullptr);
     auto client = Client::Connect({.address = server_->address()});
     ASSERT_TRUE(client.ok());
     ASSERT_TRUE((*client)->Put(TwoJoints("two")).ok());
   }
-  static void TearDownTestSuite() {
-    delete server_;
-    server_ = nullptr;
-  }
-  void SetUp() override {
-    ASSERT_NE(server_, nullptr);
-    auto client = Client::Connect({.address = server_->address()});
-    ASSERT_TRUE(client.ok()) << client.status();
-    client_ = *std::move(client);
-  }
-  static TestServer* server_;
-  std::unique_ptr<Client> client_;
 };
-TestServer* StreamTest::server_ = nullptr;
 
 // Every streamed result equals the unary Evaluate of the same batch, in
 // order, with its seq.

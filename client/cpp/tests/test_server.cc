@@ -168,6 +168,31 @@ TestServer::~TestServer() { Stop(); }
 
 std::string TestServer::Log() const { return ReadFile(log_path_); }
 
+TestServer* ServerTest::server_ = nullptr;
+
+void ServerTest::SetUpTestSuite() {
+  auto server = TestServer::Start();
+  ASSERT_TRUE(server.ok()) << server.status();
+  server_ = server->release();
+}
+
+void ServerTest::TearDownTestSuite() {
+  delete server_;
+  server_ = nullptr;
+}
+
+void ServerTest::SetUp() {
+  ASSERT_NE(server_, nullptr);
+  auto client = Client::Connect({.address = server_->address()});
+  ASSERT_TRUE(client.ok()) << client.status();
+  client_ = *std::move(client);
+}
+
+std::string Describe(const CliResult& r) {
+  return absl::StrCat("exit ", r.exit_code, "\nstdout:\n", r.out, "\nstderr:\n",
+                      r.err);
+}
+
 CliResult RunCli(const std::vector<std::string>& args,
                  const std::string& stdin_path) {
   TempDir dir;

@@ -1,5 +1,6 @@
 // Test support: a real jointlimits-server child process on a free loopback
-// port with a temporary data directory, and a way to run the CLI.
+// port with a temporary data directory, the fixture of the suites that share
+// one, and a way to run the CLI.
 #ifndef JOINTLIMITS_CLIENT_TESTS_TEST_SERVER_H_
 #define JOINTLIMITS_CLIENT_TESTS_TEST_SERVER_H_
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "gtest/gtest.h"
 #include "jointlimits/client/client.h"
 #include "tests/support/temp_dir.h"
 
@@ -53,11 +55,28 @@ class TestServer {
   pid_t pid_ = -1;
 };
 
+/// One plain server for a whole suite (started before its first test,
+/// stopped after its last) and a Client connected to it for each test. A
+/// suite that needs more in its server (a set stored first) derives and
+/// calls ServerTest::SetUpTestSuite() first in its own.
+class ServerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite();
+  static void TearDownTestSuite();
+  void SetUp() override;
+
+  static TestServer* server_;
+  std::unique_ptr<Client> client_;
+};
+
 struct CliResult {
   int exit_code = -1;
   std::string out;
   std::string err;
 };
+
+/// The exit code and both outputs, for a failed expectation's message.
+std::string Describe(const CliResult& r);
 
 /// Runs the CLI with `args`, stdin from `stdin_path` ("" for /dev/null).
 CliResult RunCli(const std::vector<std::string>& args,
