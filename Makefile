@@ -99,7 +99,8 @@ test-manifests:
 	@docker/k8s/validate.sh
 
 ## The lint phase (scripts/lint.sh): clang-format check, clang-tidy on the
-## project's translation units of $(BUILD) (built first), buf lint and buf
+## project's translation units of $(BUILD) (built first; a TU found clean
+## before with the same input is not checked again), buf lint and buf
 ## breaking against the last release tag. CI runs it after `make test`.
 LINT_STEPS ?=
 lint: build

@@ -4,8 +4,9 @@
 #   format  clang-format --dry-run --Werror on every tracked C++ file
 #   tidy    clang-tidy (.clang-tidy) on the project's translation units of
 #           BUILD's compile_commands.json under TIDY_PATHS (folders; "." for
-#           every one), JOBS at once; headers of the project through its
-#           HeaderFilterRegex
+#           every one), JOBS at once; headers of the project through the TUs
+#           that include them; a TU found clean before with the same input
+#           is not checked again (TIDY_CACHE)
 #   buf     `buf lint` and `buf breaking` of proto/ (buf.yaml) against the
 #           proto of the last release tag, BUF_AGAINST_TAG (v0.1.0)
 # Prints each step's wall time. The tools come from scripts/install-deps.sh
@@ -22,6 +23,11 @@ BUF_AGAINST_TAG=${BUF_AGAINST_TAG:-v0.1.0}
 # The folders clang-tidy holds clean so far; each folder joins when its
 # findings are fixed (`TIDY_PATHS=. scripts/lint.sh tidy` lists them all).
 TIDY_PATHS=${TIDY_PATHS:-wire}
+# Where the keys of clean clang-tidy results are kept (scripts/tidy_keys.py:
+# a TU whose preprocessed input, compile command, clang-tidy and .clang-tidy
+# are all unchanged since a clean check is not checked again). Outside the
+# checkout, so that a fresh clone on the same machine (CI) finds them.
+TIDY_CACHE=${TIDY_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/jointlimits/clang-tidy}
 # The commit the tag names: the fallback when a clone has no tags.
 BUF_AGAINST_COMMIT=${BUF_AGAINST_COMMIT:-5135c13db27c8a3516ee89cdc6dea49aba76edf4}
 
@@ -45,51 +51,63 @@ step_format() {
   echo "lint: format: $(owned_cxx | wc -l) files clean"
 }
 
+# One TU: clang-tidy's output to $TIDY_OUT/PATH.log; a clean result's key
+# into the cache. Exit 1 on a finding.
+tidy_one() {  # KEY PATH
+  local key=$1 tu=$2 log
+  log=$TIDY_OUT/$(tr / _ <<<"$tu").log
+  "$CLANG_TIDY" -p "$BUILD" --quiet --header-filter="$TIDY_HEADERS" "$tu" >"$log" 2>&1
+  local rc=$?
+  if [[ $rc -ne 0 ]] || grep -qE '(warning|error): .*\[[a-z0-9.,-]+\]$' "$log"; then
+    return 1
+  fi
+  [[ $key == none ]] || touch "$TIDY_CACHE/$key"
+}
+
 step_tidy() {
   local db=$BUILD/compile_commands.json
   if [[ ! -f "$db" ]]; then
     echo "lint: tidy: no $db (configure and build first: make build)" >&2
     return 1
   fi
-  # The project's TUs that the build compiles (fuzz targets only build under
-  # the fuzz preset, so they are not in a release database).
-  local tus
-  tus=$(python3 - "$db" $TIDY_PATHS <<'EOF'
-import json, os, subprocess, sys
-db = json.load(open(sys.argv[1]))
-prefixes = [os.path.normpath(p) for p in sys.argv[2:]]
-root = os.getcwd()
-owned = set(subprocess.run(["git", "ls-files", "*.cc"], capture_output=True,
-                           text=True, check=True).stdout.split())
-seen = set()
-for entry in db:
-    path = os.path.relpath(os.path.join(entry["directory"], entry["file"]), root)
-    wanted = any(p == "." or path == p or path.startswith(p + "/") for p in prefixes)
-    if path in owned and wanted and path not in seen:
-        seen.add(path)
-        print(path)
-EOF
-)
-  local out
-  out=$(mktemp)
-  # One TU per clang-tidy process, JOBS at once; findings are warnings
-  # promoted to errors by .clang-tidy's WarningsAsErrors.
   local root
   root=$(pwd -P)
-  printf '%s\n' $tus | xargs -P "$JOBS" -n 1 "$CLANG_TIDY" -p "$BUILD" --quiet \
-    --header-filter="^$root/(core|wire|server|client/cpp/(include|src|cli|tests)|tests|bench|fuzz|motion|fit)/" \
-    >"$out" 2>&1
-  local rc=$?
-  local findings
-  findings=$(grep -cE '(warning|error): .*\[[a-z0-9.,-]+\]$' "$out" || true)
+  # The project's headers are checked through the TUs that include them; the
+  # generated ones in build/ are not.
+  TIDY_HEADERS="^$root/(core|wire|server|client/cpp/(include|src|cli|tests)|tests|bench|fuzz|motion|fit)/"
+  mkdir -p "$TIDY_CACHE" || return 1
+  TIDY_OUT=$(mktemp -d)
+  export CLANG_TIDY BUILD TIDY_CACHE TIDY_OUT TIDY_HEADERS
+  export -f tidy_one
+  # What a result depends on besides the TU's own input.
+  local salt=$TIDY_OUT/salt
+  { "$CLANG_TIDY" --version; cat .clang-tidy; echo "${TIDY_HEADERS#"^$root"}"; } >"$salt"
+  # The project's TUs that the build compiles (fuzz targets only build under
+  # the fuzz preset, so they are not in a release database), with their keys.
+  local keys
+  keys=$(python3 scripts/tidy_keys.py "$db" "$JOBS" "$salt" $TIDY_PATHS) || return 1
+  local total todo
+  total=$(grep -c . <<<"$keys")
+  todo=$(while read -r key tu; do
+    [[ -e "$TIDY_CACHE/$key" ]] || echo "$key $tu"
+  done <<<"$keys")
+  # One TU per clang-tidy process, JOBS at once; findings are warnings
+  # promoted to errors by .clang-tidy's WarningsAsErrors.
+  local rc=0
+  if [[ -n "$todo" ]]; then
+    xargs -P "$JOBS" -L 1 bash -c 'tidy_one "$0" "$1"' <<<"$todo" || rc=$?
+  fi
+  local checked findings
+  checked=$(grep -c . <<<"$todo")
+  findings=$(cat "$TIDY_OUT"/*.log 2>/dev/null | grep -cE '(warning|error): .*\[[a-z0-9.,-]+\]$' || true)
   if [[ $rc -ne 0 || "$findings" != 0 ]]; then
-    grep -E -A3 '(warning|error): ' "$out" | head -200
-    echo "lint: tidy: $findings findings in $(wc -w <<<"$tus") translation units" >&2
-    rm -f "$out"
+    cat "$TIDY_OUT"/*.log | grep -E -A3 '(warning|error): ' | head -200
+    echo "lint: tidy: $findings findings in $total translation units under $TIDY_PATHS" >&2
+    rm -rf "$TIDY_OUT"
     return 1
   fi
-  rm -f "$out"
-  echo "lint: tidy: $(wc -w <<<"$tus") translation units clean"
+  rm -rf "$TIDY_OUT"
+  echo "lint: tidy: $total translation units under $TIDY_PATHS clean ($checked checked, $((total - checked)) unchanged since a clean check)"
 }
 
 step_buf() {
