@@ -60,22 +60,29 @@ HWY_INLINE void EvaluatePadded(const CompiledData& cd,
   HWY_ALIGN float cbuf[4 * kMaxLanes];
   HWY_ALIGN float sbuf[kMaxLanes], tbuf[kMaxLanes];
   HWY_ALIGN uint8_t stbuf[kMaxLanes];
+  // Copies of one quaternion (16 bytes) each, not memcpy calls of a
+  // variable length: a call of one quaternion pays for its own copies only.
+  for (size_t l = 0; l < count; ++l)
+    std::memcpy(qbuf + 4 * l, in + 4 * l, 4 * sizeof(float));
   for (size_t l = count; l < hn::Lanes(d); ++l) {
     qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
     qbuf[4 * l + 3] = 1.0f;
   }
-  std::memcpy(qbuf, in, count * 4 * sizeof(float));
   const KernelOutputs tail{stbuf, out.swing_excess ? sbuf : nullptr,
                            out.twist_excess ? tbuf : nullptr,
                            out.clamped ? cbuf : nullptr};
   EvaluateContiguous<D, kUniform, kMode>(cd, p, qbuf, proj, tail, 0);
-  std::memcpy(out.status, stbuf, count);
-  if (kMode == kAny && out.swing_excess)
-    std::memcpy(out.swing_excess, sbuf, count * sizeof(float));
-  if (kMode == kAny && out.twist_excess)
-    std::memcpy(out.twist_excess, tbuf, count * sizeof(float));
-  if (kMode != kCheckOnly && out.clamped)
-    std::memcpy(out.clamped, cbuf, count * 4 * sizeof(float));
+  for (size_t l = 0; l < count; ++l) out.status[l] = stbuf[l];
+  if (kMode == kAny && out.swing_excess) {
+    for (size_t l = 0; l < count; ++l) out.swing_excess[l] = sbuf[l];
+  }
+  if (kMode == kAny && out.twist_excess) {
+    for (size_t l = 0; l < count; ++l) out.twist_excess[l] = tbuf[l];
+  }
+  if (kMode != kCheckOnly && out.clamped) {
+    for (size_t l = 0; l < count; ++l)
+      std::memcpy(out.clamped + 4 * l, cbuf + 4 * l, 4 * sizeof(float));
+  }
 }
 
 /// Frames f0 .. f0 + Lanes - 1, joint by joint: every lane shares its

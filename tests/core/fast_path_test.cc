@@ -1,5 +1,6 @@
 // Every fast path (each SIMD target and the forced-scalar mode) against the
 // double-precision reference, on seeded random limits and rotations.
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <string>
@@ -87,6 +88,57 @@ TEST_P(FastPathTest, RandomLimitsAndRotationsMatchTheReference) {
     summary += absl::StrCat("\n  ", n, " x ", kind);
   }
   EXPECT_EQ(failures, 0u) << "of " << checked << " answers:" << summary;
+}
+
+/// Calls of 1 to 4 quaternions (the small-call path, as engines clamp one
+/// joint at a time): one-joint sets in calls of k quaternions, sets of 2 to 4
+/// joints one frame per call, every output variant, against the reference.
+TEST_P(FastPathTest, SmallCallsMatchTheReference) {
+  ScopedFastPath path(GetParam());
+  size_t checked = 0, failures = 0;
+  for (const RandomCase& c : RandomCases()) {
+    const size_t joints = c.spec.joints.size();
+    if (joints > 4) continue;
+    const size_t n = std::min<size_t>(c.frames * joints, 96);
+    for (Projection p : {Projection::kRadial, Projection::kNearest}) {
+      const std::vector<ref::Result>& want = c.For(p);
+      for (size_t k = 1; k <= 4; ++k) {
+        // k quaternions per call: k frames of one joint, or one frame.
+        const size_t per_call = joints == 1 ? k : joints;
+        if (joints > 1 && k > 1) break;
+        for (const Outputs& o : kVariants) {
+          for (size_t e0 = 0; e0 + per_call <= n; e0 += per_call) {
+            const std::vector<float> in(c.in.begin() + 4 * e0,
+                                        c.in.begin() + 4 * (e0 + per_call));
+            const BatchResult got =
+                RunBatch(*c.set, in, per_call / joints, p, o);
+            for (size_t l = 0; l < per_call; ++l) {
+              const size_t e = e0 + l;
+              KernelAnswer a;
+              a.status = got.status[l];
+              if (o.excess) {
+                a.swing_excess = &got.swing_excess[l];
+                a.twist_excess = &got.twist_excess[l];
+              }
+              if (!got.clamped.empty()) a.clamped = &got.clamped[4 * l];
+              ++checked;
+              auto m = MatchesReference(c.spec.joints[e % joints], &c.in[4 * e],
+                                        p, want[e], a);
+              if (!m && ++failures <= 12) {
+                ADD_FAILURE()
+                    << per_call << " per call, quaternion " << e << ", joints "
+                    << joints << " (excess " << o.excess << ", clamped "
+                    << o.clamped << ", in place " << o.in_place
+                    << "): " << m.message();
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 0u);
+  EXPECT_EQ(failures, 0u) << "of " << checked << " answers";
 }
 
 TEST_P(FastPathTest, ReturnsTheNumberOfFramesWithAJointOutside) {
