@@ -26,8 +26,9 @@ for shape in poly8 poly64 ellipse frame30 motion one; do
     valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" "$BIN" "$shape" "$mode" \
       "$TARGET" > "$tmp/out" 2> "$tmp/err" || { cat "$tmp/err" >&2; exit 1; }
     quats=$(sed -n 's/.* \([0-9]*\) quaternions.*/\1/p' "$tmp/out")
+    # awk reads to the end (grep -m1 would close the pipe: SIGPIPE, pipefail).
     ir=$(callgrind_annotate --inclusive=yes --threshold=100 "$tmp/cg" 2> /dev/null |
-         grep -m1 -F "$fn" | awk '{gsub(",", "", $1); print $1}')
+         awk -v fn="$fn" '!done && index($0, fn) { gsub(",", "", $1); print $1; done = 1 }')
     row+=("$(awk -v n="${ir:-0}" -v q="$quats" 'BEGIN { printf "%.1f", n / (3 * q) }')")
   done
   printf '%-8s %7s %7s\n' "$shape" "${row[0]}" "${row[1]}"

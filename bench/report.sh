@@ -4,7 +4,7 @@
 #
 #   bench/report.sh                 # measure everything (~12 min), then render
 #   bench/report.sh --quick         # shorter runs, one repeat (~4 min)
-#   bench/report.sh --kernel        # the kernel only (~3 min), then render
+#   bench/report.sh --kernel        # the kernel only (~3 min, best of 5), then render
 #                                   # with the service's data kept as it is
 #   bench/report.sh --render-only   # re-render from bench/plots/data/
 #
@@ -68,10 +68,10 @@ if [[ $MODE == kernel ]]; then
   [[ -x $KBENCH ]] || { echo "report.sh: $KBENCH missing: build first (cmake --build $BUILD)" >&2; exit 1; }
   mkdir -p "$DATA"
   before=$(cut -d' ' -f1-3 /proc/loadavg)
-  run_kernel 0.3 3
+  run_kernel 0.3 5
   {
     echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
-    echo "commit=$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo none)$(git -C "$ROOT" diff --quiet HEAD -- core bench 2>/dev/null || echo '+local changes')"
+    echo "commit=$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo none)$(git -C "$ROOT" diff --quiet HEAD -- core bench ':!bench/plots' ':!bench/RESULTS.md' 2>/dev/null || echo '+local changes')"
     echo "loadavg_before=$before"
     echo "loadavg_after=$(cut -d' ' -f1-3 /proc/loadavg)"
     echo "motion_joints=$(sed -n 's/.*real motion (\([0-9]*\) joints.*/\1/p' "$DATA/kernel_ratios.txt" | head -1)"

@@ -254,16 +254,22 @@ class Report:
             cns = 1e9 / c30 if c30 else float("nan")
             b30 = rate.get(tn("BM_Frame30OneByOne", t), 0)
             bns = 1e9 / b30 if b30 else float("nan")
+            cb30 = cpu_rate.get(tn("BM_Frame30OneByOne", t), 0)
+            cbns = 1e9 / cb30 if cb30 else float("nan")
             self.w(f"- 30-joint frames with a different limit per joint (BM_Frame30PerJoint, "
                    f"clamp): **{ns:.2f} ns per quaternion** ({ns * 30:.0f} ns per frame, "
                    f"{1e9 / (ns * 30) / 1e6:.2f}M frames/s on one core); by CPU time {cns:.2f} ns.")
             self.w(f"- the same, one frame per call (BM_Frame30OneByOne): **{bns:.2f} ns per "
-                   f"quaternion**.")
-            one = {s: rate.get(f"BM_OnePerCall/{s}/{t}", 0) for s in ("poly8", "poly64", "ellipse")}
-            one_ns = {s: 1e9 / r for s, r in one.items() if r}
+                   f"quaternion**; by CPU time {cbns:.2f} ns.")
+            shapes = ("poly8", "poly64", "ellipse")
+            one_ns = {s: 1e9 / rate[f"BM_OnePerCall/{s}/{t}"] for s in shapes
+                      if rate.get(f"BM_OnePerCall/{s}/{t}")}
+            cone_ns = {s: 1e9 / cpu_rate[f"BM_OnePerCall/{s}/{t}"] for s in shapes
+                       if cpu_rate.get(f"BM_OnePerCall/{s}/{t}")}
             if one_ns:
                 self.w("- one quaternion per call, clamp (BM_OnePerCall, ns per call): " +
-                       ", ".join(f"{s} **{v:.0f}**" for s, v in one_ns.items()) + ".")
+                       ", ".join(f"{s} **{v:.0f}** (by CPU time {cone_ns.get(s, float('nan')):.0f})"
+                                 for s, v in one_ns.items()) + ".")
             self.w(f"- by CPU time: worst exact check {cw['check']:.2f}x memcpy, worst exact "
                    f"clamp {cw['clamp']:.2f}x memcpy.")
             self.w()
@@ -281,14 +287,16 @@ class Report:
                  f"<= {KERNEL_NS_PER_QUAT_30} ns/quat", f"{ns:.2f} ns (by CPU time {cns:.2f})",
                  verdict(ns <= KERNEL_NS_PER_QUAT_30)),
                 ("kernel: 30-joint frames, one frame per call" + tl,
-                 f"<= {KERNEL_NS_PER_QUAT_30_ONE_BY_ONE} ns/quat", f"{bns:.2f} ns",
+                 f"<= {KERNEL_NS_PER_QUAT_30_ONE_BY_ONE} ns/quat",
+                 f"{bns:.2f} ns (by CPU time {cbns:.2f})",
                  verdict(bns <= KERNEL_NS_PER_QUAT_30_ONE_BY_ONE)),
             ]
             if one_ns:
                 wv = max(one_ns.values())
+                cwv = max(cone_ns.values()) if cone_ns else float("nan")
                 self.summary.append(
                     ("kernel: one quaternion per call, clamp, worst shape" + tl,
-                     f"<= {KERNEL_NS_ONE_PER_CALL} ns", f"{wv:.0f} ns",
+                     f"<= {KERNEL_NS_ONE_PER_CALL} ns", f"{wv:.0f} ns (by CPU time {cwv:.0f})",
                      verdict(wv <= KERNEL_NS_ONE_PER_CALL)))
             if motion:
                 self.summary.append(
