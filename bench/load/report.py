@@ -217,7 +217,8 @@ class Report:
                    "| scalar clamp | paper table | clamp / paper |")
             self.w("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
             worst = {"check": inf, "clamp": inf, "paper": inf}
-            cw = {"check": inf, "clamp": inf}
+            cw = {"check": inf, "clamp": inf, "paper": inf}
+            cmotion = (float("nan"), float("nan"))
             motion = None
             for shape in ("poly8", "poly64", "ellipse", "motion"):
                 m = rate.get(f"BM_Memcpy/{shape}", 0)
@@ -229,11 +230,19 @@ class Report:
                     continue
                 if shape == "motion":
                     motion = (ch / m, cl / m)
+                    cm = cpu_rate.get("BM_Memcpy/motion", 0)
+                    if cm:
+                        cmotion = (cpu_rate.get(tn("BM_ExactCheck/motion", t), 0) / cm,
+                                   cpu_rate.get(tn("BM_ExactClamp/motion", t), 0) / cm)
                 else:
                     worst["check"] = min(worst["check"], ch / m)
                     worst["clamp"] = min(worst["clamp"], cl / m)
                     if pt:
                         worst["paper"] = min(worst["paper"], cl / pt)
+                    cpt_ = cpu_rate.get(f"BM_PaperTable/{shape}", 0)
+                    if cpt_:
+                        cw["paper"] = min(cw["paper"],
+                                          cpu_rate.get(tn(f"BM_ExactClamp/{shape}", t), 0) / cpt_)
                     cm = cpu_rate.get(f"BM_Memcpy/{shape}", 0)
                     if cm:
                         cw["check"] = min(cw["check"],
@@ -282,7 +291,8 @@ class Report:
                  f"{worst['check']:.2f}x (by CPU time {cw['check']:.2f}x)",
                  verdict(worst["check"] >= KERNEL_CHECK_X_MEMCPY)),
                 ("kernel: exact clamp / paper table, worst shape" + tl, f">= {KERNEL_X_PAPER:.0f}x",
-                 f"{worst['paper']:.1f}x", verdict(worst["paper"] >= KERNEL_X_PAPER)),
+                 f"{worst['paper']:.1f}x (by CPU time {cw['paper']:.1f}x)",
+                 verdict(worst["paper"] >= KERNEL_X_PAPER)),
                 ("kernel: 30-joint frames, per-joint limits" + tl,
                  f"<= {KERNEL_NS_PER_QUAT_30} ns/quat", f"{ns:.2f} ns (by CPU time {cns:.2f})",
                  verdict(ns <= KERNEL_NS_PER_QUAT_30)),
@@ -301,7 +311,8 @@ class Report:
             if motion:
                 self.summary.append(
                     ("kernel: real motion, exact clamp" + tl, f">= {KERNEL_MOTION_CLAMP_X_MEMCPY}x memcpy",
-                     f"{motion[1]:.2f}x (check {motion[0]:.2f}x)",
+                     f"{motion[1]:.2f}x, check {motion[0]:.2f}x (by CPU time {cmotion[1]:.2f}x, "
+                     f"check {cmotion[0]:.2f}x)",
                      verdict(motion[1] >= KERNEL_MOTION_CLAMP_X_MEMCPY)))
         rt = os.path.join(self.data, "kernel_ratios.txt")
         if os.path.exists(rt):
