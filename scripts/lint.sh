@@ -22,7 +22,7 @@ CLANG_TIDY=${CLANG_TIDY:-$(command -v clang-tidy || echo clang-tidy-14)}
 BUF_AGAINST_TAG=${BUF_AGAINST_TAG:-v0.1.0}
 # The folders clang-tidy holds clean so far; each folder joins when its
 # findings are fixed (`TIDY_PATHS=. scripts/lint.sh tidy` lists them all).
-TIDY_PATHS=${TIDY_PATHS:-wire}
+TIDY_PATHS=${TIDY_PATHS:-wire tests/wire fit}
 # Where the keys of clean clang-tidy results are kept (scripts/tidy_keys.py:
 # a TU whose preprocessed input, compile command, clang-tidy and .clang-tidy
 # are all unchanged since a clean check is not checked again). Outside the
