@@ -14,6 +14,7 @@
 
 #include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/time/time.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
@@ -94,16 +95,19 @@ void ConfigureLogging(absl::string_view level) {
 }
 
 int RunServer(const ServerFlags& flags) {
-  // The SIMD cap: validated by the flag parser; the best target of this CPU
-  // first, for the log line.
+  // The SIMD cap: validated by the flag parser. The log line names the
+  // target used, the cap and every target this CPU and build offer (best
+  // first), so that a cap's effect can be read off it.
   SetSimdCap("best").IgnoreError();
-  const std::string best = ActiveSimdTarget();
+  std::vector<std::string> available;
+  for (int64_t t : AvailableSimdTargets())
+    available.push_back(SimdTargetName(t));
   if (absl::Status s = SetSimdCap(flags.simd); !s.ok()) {
     spdlog::critical("--simd: {}", s.message());
     return 2;
   }
-  spdlog::info("SIMD: evaluating with {} (--simd {}; best on this CPU: {})",
-               ActiveSimdTarget(), SimdCap(), best);
+  spdlog::info("SIMD: evaluating with {} (--simd {}; available: {})",
+               ActiveSimdTarget(), SimdCap(), absl::StrJoin(available, " "));
   absl::StatusOr<ListenCredentials> credentials = MakeListenCredentials(flags);
   if (!credentials.ok()) {
     spdlog::critical("cannot set up TLS: {}", credentials.status().message());

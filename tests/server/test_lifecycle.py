@@ -227,12 +227,12 @@ SIMD_CAP_STOP = {"avx512": "AVX3", "avx3": "AVX3", "avx2": "AVX2",
 
 
 def simd_line(server):
-    """(target, cap, best) from the start-up line "SIMD: evaluating with T
-    (--simd C; best on this CPU: B)"."""
+    """(target, cap, available) from the start-up line "SIMD: evaluating
+    with T (--simd C; available: A B ...)"."""
     line = next(l for l in server.started_log().splitlines() if " SIMD: " in l)
     words = line.replace("(", " ").replace(")", " ").replace(";", " ").split()
     return (words[words.index("with") + 1], words[words.index("--simd") + 1],
-            words[-1])
+            words[words.index("available:") + 1:])
 
 
 @pytest.mark.parametrize("args, env, cap", [
@@ -243,16 +243,18 @@ def simd_line(server):
 def test_simd_cap_is_honoured_and_logged(make_server, args, env, cap):
     base = {k: v for k, v in os.environ.items() if k != "JOINTLIMITS_SIMD"}
     s = make_server(args=args, env=dict(base, **env))
-    target, logged_cap, best = simd_line(s)
+    target, logged_cap, available = simd_line(s)
     assert logged_cap == cap
-    assert best in SIMD_ORDER and target in SIMD_ORDER
+    assert available and all(t in SIMD_ORDER for t in available), available
+    assert target in available
     if cap == "best":
-        assert target == best
-    elif cap == "scalar":
-        assert target in ("EMU128", "SCALAR")
-    else:  # the best target not above the cap
+        assert target == available[0]
+    else:  # the best available target not above the cap, else the portable one
         stop = SIMD_ORDER.index(SIMD_CAP_STOP[cap])
-        assert target == SIMD_ORDER[max(stop, SIMD_ORDER.index(best))]
+        allowed = [t for t in available if SIMD_ORDER.index(t) >= stop]
+        assert target == (allowed[0] if allowed else available[-1])
+        if cap == "scalar":
+            assert target in ("EMU128", "SCALAR")
     # And evaluates: 90 deg about x takes +z to -y, 10 deg beyond the 80 deg
     # half angle toward y of a 40 x 80 ellipse.
     put(s, jlserver.limit_set("simd", [jlserver.ellipse_joint("j", 40, 80)]))
@@ -266,7 +268,7 @@ def test_simd_cap_is_honoured_and_logged(make_server, args, env, cap):
 def test_simd_cap_of_the_run_reaches_the_servers(server):
     """A run capped by JOINTLIMITS_SIMD (make test-simd) runs its servers
     capped: the one every test starts logs the run's cap."""
-    target, cap, best = simd_line(server)
+    target, cap, available = simd_line(server)
     assert cap == os.environ.get("JOINTLIMITS_SIMD", "best").lower()
 
 
