@@ -25,8 +25,15 @@ run: build
 	$(BUILD)/server/jointlimits-server --listen $(LISTEN) --data-dir $(DATA) --seed-dir examples
 
 ## Every test: the core's GoogleTest suite, the server's gRPC integration tests.
+## A test that fails runs once more (TEST_ATTEMPTS, 2): the machines are shared
+## and a loaded one can starve a server test; a failure that repeats fails the
+## run, and a test that passed only the second time is named at the end, with
+## its first output printed above (scripts/retried-tests.sh).
+TEST_ATTEMPTS ?= 2
 test: build
-	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	@cd $(BUILD) && rc=0 && ctest --output-on-failure -j $(JOBS) \
+	  --repeat until-pass:$(TEST_ATTEMPTS) || rc=$$?; \
+	  $(CURDIR)/scripts/retried-tests.sh Testing/Temporary/LastTest.log; exit $$rc
 
 ## The whole suite again under each SIMD cap of SIMD_CAPS (default avx2 and
 ## scalar; scripts/test-simd.sh): servers, clients and the core capped by

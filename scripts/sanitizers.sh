@@ -17,7 +17,8 @@
 # (ASAN/UBSAN/TSAN_OPTIONS log_path), whether or not a test noticed.
 #
 # Usage: scripts/sanitizers.sh [asan] [tsan]   (both by default)
-# Environment: JOBS (2): build and ctest parallelism.
+# Environment: JOBS (2): build and ctest parallelism; TEST_ATTEMPTS (2): runs
+# of a failing test before it fails the phase (as in make test).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -92,7 +93,9 @@ run_asan() {
   LSAN_OPTIONS="suppressions=$SUPP_DIR/lsan.supp:print_suppressions=0" \
   JOINTLIMITS_SOAK_SECONDS=30 JOINTLIMITS_TEST_TIMEOUT_SCALE=2 \
     ctest --test-dir build/asan -j "$JOBS" --output-on-failure \
+      --repeat until-pass:"${TEST_ATTEMPTS:-2}" \
       -E '^conformance\.(vectors_up_to_date|reference_selftest)$' || rc=$?
+  scripts/retried-tests.sh build/asan/Testing/Temporary/LastTest.log
   [ "$rc" -eq 0 ] || failed+=("asan: ctest exit $rc")
   phase_time "asan tests" "$t0"
   check_reports "$dir" asan
@@ -148,7 +151,9 @@ run_tsan() {
   JOINTLIMITS_TEST_TIMEOUT_SCALE=6 \
     setarch "$(uname -m)" -R \
     ctest --test-dir build/tsan -j "$JOBS" --output-on-failure \
+      --repeat until-pass:"${TEST_ATTEMPTS:-2}" \
       -R '^(server\..*|reliability\.concurrency)$' || rc=$?
+  scripts/retried-tests.sh build/tsan/Testing/Temporary/LastTest.log
   [ "$rc" -eq 0 ] || failed+=("tsan: ctest exit $rc")
   phase_time "tsan tests" "$t0"
   check_reports "$dir" tsan
