@@ -56,7 +56,8 @@ TEST_F(SimdCapTest, EachCapGivesTheBestTargetNotAboveIt) {
     const std::vector<int64_t> got = AvailableSimdTargets();
     if (want.empty()) {  // only the portable target is left
       ASSERT_EQ(got.size(), 1u);
-      EXPECT_THAT(SimdTargetName(got[0]), ::testing::AnyOf("EMU128", "SCALAR"));
+      EXPECT_THAT(std::string(SimdTargetName(got[0])),
+                  ::testing::AnyOf("EMU128", "SCALAR"));
     } else {
       EXPECT_EQ(got, want);
     }
@@ -69,7 +70,10 @@ TEST_F(SimdCapTest, EachCapGivesTheBestTargetNotAboveIt) {
 
 TEST_F(SimdCapTest, ScalarCapLeavesOnlyThePortablePath) {
   ASSERT_TRUE(SetSimdCap("scalar").ok());
-  EXPECT_THAT(ActiveSimdTarget(), ::testing::AnyOf("EMU128", "SCALAR"));
+  // As strings: AnyOf on two const char* compares the pointers, which are
+  // equal only where the compiler merged the literals (not under ASan).
+  EXPECT_THAT(std::string(ActiveSimdTarget()),
+              ::testing::AnyOf("EMU128", "SCALAR"));
   EXPECT_EQ(AvailableSimdTargets().size(), 1u);
 }
 
@@ -98,7 +102,10 @@ TEST_F(SimdCapTest, AnUnknownNameIsAClearErrorAndChangesNothing) {
 TEST_F(SimdCapTest, TheCapHoldsUnderTheScalarModeAndForcedTargets) {
   ASSERT_TRUE(SetSimdCap("avx2").ok());
   SetSimdMode(SimdMode::kScalar);
-  EXPECT_THAT(ActiveSimdTarget(), ::testing::AnyOf("EMU128", "SCALAR"));
+  // As strings: AnyOf on two const char* compares the pointers, which are
+  // equal only where the compiler merged the literals (not under ASan).
+  EXPECT_THAT(std::string(ActiveSimdTarget()),
+              ::testing::AnyOf("EMU128", "SCALAR"));
   SetSimdMode(SimdMode::kBest);  // back to the best under the cap
   EXPECT_STREQ(ActiveSimdTarget(), SimdTargetName(AvailableSimdTargets()[0]));
   for (int64_t t : AvailableSimdTargets()) {
