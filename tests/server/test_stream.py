@@ -130,14 +130,28 @@ def test_replace_while_streaming_keeps_each_batch_on_one_version(server):
     results = {}
     stop = threading.Event()
 
+    puts_done = [0]
+    put_made = threading.Condition()
+
     def stream(k):
-        reqs = [(batch_a if i % 2 == 0 else batch_b)(i) for i in range(n)]
-        results[k] = list(server.constraints().Stream(iter(reqs), timeout=120))
+        def reqs():
+            for i in range(n):
+                # Every 400 batches, wait (60 s at most) for one more put, so
+                # that the replacements interleave with the batches however
+                # slowly the writer runs on a loaded machine.
+                if i and i % 400 == 0:
+                    with put_made:
+                        put_made.wait_for(lambda: puts_done[0] >= i // 400, 60)
+                yield (batch_a if i % 2 == 0 else batch_b)(i)
+        results[k] = list(server.constraints().Stream(reqs(), timeout=120))
 
     def replace():
         v = 1
         while not stop.is_set():
             v = put(server, shape_b if v % 2 == 1 else shape_a).version
+            with put_made:
+                puts_done[0] += 1
+                put_made.notify_all()
 
     streams = [threading.Thread(target=stream, args=(k,)) for k in range(2)]
     writer = threading.Thread(target=replace)
