@@ -7,6 +7,8 @@
 #   bench/report.sh --kernel        # the kernel only (~3 min, best of 5), then render
 #                                   # with the service's data kept as it is
 #   bench/report.sh --render-only   # re-render from bench/plots/data/
+#   bench/report.sh --speed-only    # re-measure only the speed rule's figures
+#                                   # (~3 min), keep the rest, render
 #
 # Environment: BUILD (default build/release: where bench/jointlimits-bench,
 # bench/load/jointlimits-load, bench/load/jointlimits-null-server and
@@ -21,7 +23,8 @@
 #      jointlimits-server (server on SERVER_CPU, generator on CLIENT_CPU),
 #      each scenario on both in turn (load.jsonl): the headline scenarios
 #      (repeated, medians reported), a batch-size sweep, a small S/W/B grid
-#      for the best frames/s.
+#      for the best frames/s; the speed rule at B = 64 with and without
+#      timestamps (load_speed.jsonl).
 #   3. perf record of the real server under two loads (perf_*.txt).
 #   4. ghz against the real server, next to jointlimits-load on the same
 #      scenario (ghz_*.json, load_ghz.jsonl).
@@ -46,7 +49,8 @@ for a in "$@"; do
     --quick) MODE=quick ;;
     --kernel) MODE=kernel ;;
     --render-only) MODE=render ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    --speed-only) MODE=speed ;;
+    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
     *) echo "report.sh: unknown argument $a" >&2; exit 2 ;;
   esac
 done
@@ -83,6 +87,50 @@ elif [[ $MODE != render ]]; then
   if [[ $MODE == quick ]]; then REPEAT=1; DUR=1.5; WARM=0.5; SDUR=1; KMIN=0.1
   else REPEAT=4; DUR=3; WARM=0.7; SDUR=2.5; KMIN=0.3; fi
   KREP=$([[ $MODE == quick ]] && echo 1 || echo 3)
+fi
+
+# The speed rule's cost at B = 64, with and without timestamps, on the same
+# batches (motion=walk: a limb turning at 120 deg/s), into load_speed.jsonl.
+speed_load() {
+  local sc=""
+  for c in 0 1; do
+    for t in 0 1; do sc+="S=1,W=8,B=64,J=30,clamp=$c,T=$t,motion=walk;"; done
+  done
+  echo "report.sh: jointlimits-load speed" >&2
+  "$LOAD" --spawn "null=$NULL" --spawn "real=$SERVER" \
+    --server-cpu "$SERVER_CPU" --client-cpu "$CLIENT_CPU" \
+    --json --tag speed --repeat "$REPEAT" --duration "$DUR" --warmup "$WARM" \
+    --scenarios "$sc" > "$DATA/load_speed.jsonl"
+}
+
+if [[ $MODE == speed ]]; then
+  # Only the speed rule's figures, in files of their own (and their own
+  # machine_speed.txt); the rest of the data stays as measured.
+  mkdir -p "$DATA"
+  rm -f "$DATA/kernel_speed.json" "$DATA/load_speed.jsonl" "$DATA/machine_speed.txt"
+  {
+    echo "date=$(date -u +%Y-%m-%dT%H:%M:%SZ)"
+    echo "commit=$(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo none)$(git -C "$ROOT" diff --quiet HEAD -- server core 2>/dev/null || echo '+local changes')"
+    echo "loadavg_before=$(cut -d' ' -f1-3 /proc/loadavg)"
+  } > "$DATA/machine_speed.txt"
+  echo "report.sh: jointlimits-bench BM_Clip30" >&2
+  taskset -c "$SERVER_CPU" "$KBENCH" --benchmark_filter='^BM_Clip30' \
+    --benchmark_out="$DATA/kernel_speed.json" --benchmark_out_format=json \
+    --benchmark_color=false --benchmark_min_time="$KMIN" \
+    --benchmark_repetitions="$KREP" > /dev/null 2>&1
+  # The benchmark's path relative to the checkout (no machine paths kept).
+  "$PY" -c 'import json, os, sys
+path, root = sys.argv[1:3]
+d = json.load(open(path))
+c = d.get("context", {})
+if os.path.isabs(c.get("executable", "")): c["executable"] = os.path.relpath(c["executable"], root)
+json.dump(d, open(path, "w"), indent=1)' "$DATA/kernel_speed.json" "$ROOT"
+  speed_load
+  echo "loadavg_after=$(cut -d' ' -f1-3 /proc/loadavg)" >> "$DATA/machine_speed.txt"
+  MODE=render
+fi
+
+if [[ $MODE == full || $MODE == quick ]]; then
   rm -rf "$DATA"; mkdir -p "$DATA"
   TMP=$(mktemp -d /tmp/jointlimits-report-XXXXXX)
   SRV_PID=""
@@ -132,6 +180,7 @@ elif [[ $MODE != render ]]; then
     HEAD+="S=1,W=1,B=1,J=30,clamp=$c;S=1,W=1,B=64,J=30,clamp=$c;"
   done
   run_load headline "$REPEAT" "$DUR" "$HEAD"
+  speed_load
   # Throughput against batch size (one stream, 8 in flight).
   SWEEP=""
   for c in 0 1; do

@@ -35,6 +35,7 @@ SERVICE_B1 = 0.90
 SERVICE_B64 = 0.80
 SERVICE_P99_W1 = 1.25
 SERVICE_BEST_FRAMES = 1_000_000
+SPEED_OVERHEAD = 1.25  # the speed rule's cost: time with it / without it
 # The reference figures of the null echo the targets were set against.
 REFERENCE_NULL_B1_BATCHES = 94_000
 REFERENCE_NULL_B64_FRAMES = 1_800_000
@@ -324,6 +325,119 @@ class Report:
             self.w("```")
             self.w(keep)
             self.w("```")
+            self.w()
+
+    # -- the speed rule --------------------------------------------------------
+    def speed(self):
+        """The speed rule's cost: jointlimits-bench's BM_Clip30* (a real
+        30-joint clip, fitted speed limits; kernel_speed.json when the speed
+        figures were re-measured alone, else kernel.json) and the service at
+        B = 64 with and without timestamps (load_speed.jsonl)."""
+        path = os.path.join(self.data, "kernel_speed.json")
+        if not os.path.exists(path):
+            path = os.path.join(self.data, "kernel.json")
+        runs = read_jsonl(os.path.join(self.data, "load_speed.jsonl"))
+        bench = []
+        if os.path.exists(path):
+            bench = [b for b in json.load(open(path))["benchmarks"]
+                     if b["name"].startswith("BM_Clip30")
+                     and b.get("run_type", "iteration") == "iteration"]
+        if not bench and not runs:
+            return
+        sm = {}
+        mt = os.path.join(self.data, "machine_speed.txt")
+        if os.path.exists(mt):
+            for line in open(mt):
+                if "=" in line:
+                    k, v = line.rstrip("\n").split("=", 1)
+                    sm[k] = v
+        self.w("## The speed rule")
+        self.w()
+        if sm:
+            self.w(f"Measured on their own by `bench/report.sh --speed-only` (commit "
+                   f"{sm.get('commit', '?')}, {sm.get('date', '?')}, load average before / after "
+                   f"{sm.get('loadavg_before', '?')} / {sm.get('loadavg_after', '?')}), on the "
+                   f"machine above; every ratio compares runs of that one run.")
+        else:
+            self.w("Measured in the same run as the rest of this file.")
+        self.w()
+        targets = sorted({b.get("label", "?") for b in bench})
+        if bench:
+            over = {}
+            for b in bench:
+                if b["name"].startswith("BM_Clip30SpeedOverhead/"):
+                    v = b["name"].split("/")[1]
+                    over.setdefault(v, []).append(b)
+            rate = {}
+            for b in bench:
+                name = b.get("run_name", b["name"]).replace("/real_time", "")
+                rate[name] = max(rate.get(name, 0.0), b.get("items_per_second", 0.0))
+            self.w(f"`jointlimits-bench`, SIMD target {', '.join(targets)}: the clip "
+                   "`data/mocap/006_02.bvh` (361 frames at 60 Hz, 30 joints) against limits with "
+                   "`max_speed_deg_s` fitted to the other clips of its subject, in batches of 64 "
+                   "frames with the subject's history carried across batches. "
+                   "*BM_Clip30SpeedOverhead* interleaves a pass without and a pass with the rule, "
+                   "pass by pass, and gives best time with / best time without "
+                   "(the best of the repetitions here).")
+            self.w()
+            self.w("| mode | ns/quat without | ns/quat with | with / without | too fast | "
+                   "separate runs: quats/s without / with |")
+            self.w("|---|---:|---:|---:|---:|---:|")
+            for v in ("check", "clamp"):
+                rs = over.get(v, [])
+                if not rs:
+                    continue
+                r = min(rs, key=lambda b: b["speed_over_base"])
+                a = rate.get(f"BM_Clip30{v.capitalize()}", 0)
+                w = rate.get(f"BM_Clip30{v.capitalize()}Speed", 0)
+                self.w(f"| {v} | {r['ns_per_quat_base']:.2f} | {r['ns_per_quat_speed']:.2f} | "
+                       f"**{r['speed_over_base']:.2f}** | {100 * r['too_fast_fraction']:.2f} % | "
+                       f"{a:.3g} / {w:.3g} ({div(a, w):.2f}) |")
+                # The target is the check's; the clamp's cost (a slerp and a
+                # second clamp for a joint too fast) is reported beside it.
+                self.summary.append(
+                    (f"kernel: speed rule on a real 30-joint clip, {v} ({', '.join(targets)})",
+                     f"<= {SPEED_OVERHEAD:.2f}x the check without it" if v == "check"
+                     else "none (reported)",
+                     f"{r['speed_over_base']:.2f}x",
+                     verdict(r["speed_over_base"] <= SPEED_OVERHEAD) if v == "check" else "-"))
+            self.w()
+        if runs:
+            g = defaultdict(lambda: defaultdict(list))
+            for r in runs:
+                g[(r["clamp"], r["timed"])][r["server"]].append(r)
+            motion = sorted({r.get("motion", "random") for r in runs})
+            self.w(f"The service, S=1 W=8 B=64 J=30, motion={'/'.join(motion)} (each joint a "
+                   "random walk of 2-degree steps, 120 deg/s at 60 Hz, against the generated "
+                   "set's limits of 720 deg/s and more; each payload's first frame jumps back "
+                   "to the rest pose), T=1: 16 subjects per stream, round robin, one timestamp "
+                   "per frame (the speed rule runs); T=0: the same batches without timestamps. "
+                   "Best of the repeats, medians in brackets.")
+            self.w()
+            self.w("| mode | timestamps | null frames/s | real frames/s | real/null | "
+                   "server µs/batch real | runs |")
+            self.w("|---|---|---:|---:|---:|---:|---:|")
+            real = {}
+            for clamp in (False, True):
+                for timed in (False, True):
+                    s = g.get((clamp, timed))
+                    if not s:
+                        continue
+                    n, r = s.get("null", []), s.get("real", [])
+                    nf, rf = best(n, "frames_per_s"), best(r, "frames_per_s")
+                    real[(clamp, timed)] = (rf, med(r, "frames_per_s"),
+                                            best(r, "server_cpu_us_per_batch", low=True))
+                    self.w(f"| {'clamp' if clamp else 'check'} | {'T=1' if timed else 'T=0'} | "
+                           f"{fmt(nf)} | {fmt(rf)} | {div(rf, nf):.2f} "
+                           f"({div(med(r, 'frames_per_s'), med(n, 'frames_per_s')):.2f}) | "
+                           f"{fmt(real[(clamp, timed)][2], 1)} | {len(n)}/{len(r)} |")
+            self.w()
+            for clamp in (False, True):
+                a, b = real.get((clamp, False)), real.get((clamp, True))
+                if a and b:
+                    self.w(f"- {'clamp' if clamp else 'check'}: real frames/s with timestamps / "
+                           f"without **{div(b[0], a[0]):.2f}** (medians {div(b[1], a[1]):.2f}); "
+                           f"server CPU per batch with / without {div(b[2], a[2]):.2f}.")
             self.w()
 
     # -- service --------------------------------------------------------------
@@ -741,6 +855,7 @@ class Report:
         self.plot_latency()
         body_start = len(self.lines)
         self.kernel()
+        self.speed()
         self.service()
         self.perf()
         self.ghz()
