@@ -198,6 +198,15 @@ TEST_F(SecureTest, ATokenRemovedByAReloadIsRefused) {
   WriteTokens(Tokens(), absl::StrCat("reader read ", kRead, "\nops admin ",
                                      kAdmin, "\n"));
   EXPECT_EQ(s.code(), absl::StatusCode::kUnauthenticated) << s;
+  // The reader is back once the server has reloaded the file again: wait for
+  // it, so that the tests after this one find the tokens they started with.
+  absl::Status back;
+  for (int i = 0; i < 400; ++i) {
+    back = reader->List().status();
+    if (back.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(back.ok()) << back;
 }
 
 TEST_F(SecureTest, TheCli) {
