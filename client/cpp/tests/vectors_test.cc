@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gtest/gtest.h"
 #include "jointlimits/client/client.h"
 #include "test_server.h"
@@ -41,11 +42,13 @@ void Append(v1::FrameResult* all, const v1::FrameResult& part) {
   if (part.has_error()) *all->mutable_error() = part.error();
 }
 
-// What the client got for `v` (the clamped outputs re-evaluated with it).
-Got FromResult(const VectorCase& v, const v1::FrameResult& r, Client& client,
-               const std::string& via) {
-  Got got;
-  got.via = via;
+// The verdicts and outputs of `r` into `got`; with a clamp, the clamped
+// outputs are evaluated again (what the checker holds inside the limits).
+// `what` names the case in a failure.
+void FillFromResult(const v1::FrameResult& r, Client& client,
+                    const std::string& limit_set, uint32_t frame_count,
+                    v1::Projection projection, bool clamp,
+                    const std::string& what, Got& got) {
   got.status.assign(r.status().begin(), r.status().end());
   got.violating_frames = r.violating_frames();
   got.swing_excess_deg.assign(r.swing_excess_deg().begin(),
@@ -53,20 +56,28 @@ Got FromResult(const VectorCase& v, const v1::FrameResult& r, Client& client,
   got.twist_excess_deg.assign(r.twist_excess_deg().begin(),
                               r.twist_excess_deg().end());
   got.rotations.assign(r.rotations().begin(), r.rotations().end());
-  if (v.clamp && !got.rotations.empty()) {
-    auto again = client.Evaluate(
-        v.limit_set.name(), static_cast<uint32_t>(v.frame_count), got.rotations,
-        {.projection = v.projection, .report_excess = true});
-    EXPECT_TRUE(again.ok())
-        << v.name << " via " << via
-        << ": re-evaluating the clamped outputs: " << again.status();
-    if (again.ok()) {
-      got.again_swing_excess_deg.assign(again->swing_excess_deg().begin(),
-                                        again->swing_excess_deg().end());
-      got.again_twist_excess_deg.assign(again->twist_excess_deg().begin(),
-                                        again->twist_excess_deg().end());
-    }
+  if (!clamp || got.rotations.empty()) return;
+  auto again =
+      client.Evaluate(limit_set, frame_count, got.rotations,
+                      {.projection = projection, .report_excess = true});
+  EXPECT_TRUE(again.ok()) << what << ": re-evaluating the clamped outputs: "
+                          << again.status();
+  if (again.ok()) {
+    got.again_swing_excess_deg.assign(again->swing_excess_deg().begin(),
+                                      again->swing_excess_deg().end());
+    got.again_twist_excess_deg.assign(again->twist_excess_deg().begin(),
+                                      again->twist_excess_deg().end());
   }
+}
+
+// What the client got for `v` (the clamped outputs re-evaluated with it).
+Got FromResult(const VectorCase& v, const v1::FrameResult& r, Client& client,
+               const std::string& via) {
+  Got got;
+  got.via = via;
+  FillFromResult(r, client, v.limit_set.name(),
+                 static_cast<uint32_t>(v.frame_count), v.projection, v.clamp,
+                 absl::StrCat(v.name, " via ", via), got);
   return got;
 }
 
@@ -150,28 +161,12 @@ Got FromBatchResult(const conformance::StreamCase& c, size_t b,
     got.error_message = r.error().message();
     return got;
   }
-  got.status.assign(r.status().begin(), r.status().end());
-  got.violating_frames = r.violating_frames();
-  got.swing_excess_deg.assign(r.swing_excess_deg().begin(),
-                              r.swing_excess_deg().end());
-  got.twist_excess_deg.assign(r.twist_excess_deg().begin(),
-                              r.twist_excess_deg().end());
+  FillFromResult(r, client, batch.limit_set(), batch.frame_count(),
+                 batch.projection(), batch.clamp(),
+                 absl::StrCat(c.name, " batch ", batch.seq(), " via ", via),
+                 got);
   got.speed_excess_deg_s.assign(r.speed_excess_deg_s().begin(),
                                 r.speed_excess_deg_s().end());
-  got.rotations.assign(r.rotations().begin(), r.rotations().end());
-  if (batch.clamp() && !got.rotations.empty()) {
-    auto again = client.Evaluate(
-        batch.limit_set(), batch.frame_count(), got.rotations,
-        {.projection = batch.projection(), .report_excess = true});
-    EXPECT_TRUE(again.ok()) << c.name << " batch " << batch.seq() << " via "
-                            << via << ": " << again.status();
-    if (again.ok()) {
-      got.again_swing_excess_deg.assign(again->swing_excess_deg().begin(),
-                                        again->swing_excess_deg().end());
-      got.again_twist_excess_deg.assign(again->twist_excess_deg().begin(),
-                                        again->twist_excess_deg().end());
-    }
-  }
   return got;
 }
 
