@@ -52,6 +52,17 @@ def read_jsonl(path):
     return out
 
 
+def read_kv(path):
+    """The key=value lines of a machine file (none if it is missing)."""
+    kv = {}
+    if os.path.exists(path):
+        for line in open(path):
+            if "=" in line:
+                k, v = line.rstrip("\n").split("=", 1)
+                kv[k] = v
+    return kv
+
+
 def key(r):
     return (r.get("tag", ""), r["mode"], r["S"], r["W"], r["B"], r["J"], r["C"],
             r["clamp"], r["report_excess"], r["projection"])
@@ -127,13 +138,7 @@ class Report:
     def __init__(self, data, plots):
         self.data = data
         self.plots = plots
-        self.machine = {}
-        mt = os.path.join(data, "machine.txt")
-        if os.path.exists(mt):
-            for line in open(mt):
-                if "=" in line:
-                    k, v = line.rstrip("\n").split("=", 1)
-                    self.machine[k] = v
+        self.machine = read_kv(os.path.join(data, "machine.txt"))
         self.runs = read_jsonl(os.path.join(data, "load.jsonl"))
         self.groups = defaultdict(lambda: defaultdict(list))  # key -> server -> runs
         for r in self.runs:
@@ -181,13 +186,7 @@ class Report:
             return f"{base}/{t}" if t else base
 
         ctx = bm.get("context", {})
-        km = {}
-        kmt = os.path.join(self.data, "kernel_machine.txt")
-        if os.path.exists(kmt):
-            for line in open(kmt):
-                if "=" in line:
-                    k, v = line.rstrip("\n").split("=", 1)
-                    km[k] = v
+        km = read_kv(os.path.join(self.data, "kernel_machine.txt"))
         motion_joints = km.get("motion_joints", "the fitted")
         self.w("## The kernel (`jointlimits-bench`)")
         self.w()
@@ -344,13 +343,7 @@ class Report:
                      and b.get("run_type", "iteration") == "iteration"]
         if not bench and not runs:
             return
-        sm = {}
-        mt = os.path.join(self.data, "machine_speed.txt")
-        if os.path.exists(mt):
-            for line in open(mt):
-                if "=" in line:
-                    k, v = line.rstrip("\n").split("=", 1)
-                    sm[k] = v
+        sm = read_kv(os.path.join(self.data, "machine_speed.txt"))
         self.w("## The speed rule")
         self.w()
         if sm:
