@@ -24,6 +24,7 @@ import (
 // sending and one receiving goroutine.
 type Stream struct {
 	call   grpc.BidiStreamingClient[pb.FrameBatch, pb.FrameResult]
+	ctx    context.Context // the call's: Close tells an abandoned call by it
 	cancel context.CancelFunc
 	window int
 
@@ -50,7 +51,7 @@ func (c *Client) OpenStream(ctx context.Context, window int) (*Stream, error) {
 		cancel()
 		return nil, wrap("Stream", err)
 	}
-	s := &Stream{call: call, cancel: cancel, window: window, nextSeq: 1}
+	s := &Stream{call: call, ctx: ctx, cancel: cancel, window: window, nextSeq: 1}
 	s.cond = sync.NewCond(&s.mu)
 	go s.readLoop()
 	return s, nil
@@ -198,12 +199,23 @@ func (s *Stream) CloseSend() error {
 // not taken with Recv) and returns the call's error, if any. Close after an
 // abandoned call: cancel the context passed to OpenStream first.
 func (s *Stream) Close() error {
-	_ = s.CloseSend()
+	// A cancelled context has ended the call already. A half-close sent now
+	// could reach the server before the cancellation does, and the server
+	// would then end the call cleanly: the caller's cancellation would be
+	// lost. So an abandoned call is not half-closed, and its Close reports
+	// the context's error whatever the reader saw.
+	abandoned := s.ctx.Err()
+	if abandoned == nil {
+		_ = s.CloseSend()
+	}
 	s.mu.Lock()
 	for !s.done {
 		s.cond.Wait()
 	}
 	err := s.err
+	if err == nil && abandoned != nil {
+		err = wrap("Stream", abandoned)
+	}
 	s.ready = nil
 	s.mu.Unlock()
 	s.cancel()
