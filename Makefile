@@ -53,13 +53,15 @@ bench-import: build
 
 ## The service against the null (echo) server, side by side, on the headline
 ## scenarios (figures, not a test), the real server with its metrics off and
-## on (`real+metrics`, a free port) in the same run; bench-report regenerates
-## bench/RESULTS.md.
+## on (`real+metrics`, a free port) and with its kernel capped at AVX2
+## (`real+avx2`: most rented servers have no AVX-512) in the same run;
+## bench-report regenerates bench/RESULTS.md.
 bench-service: build
 	$(BUILD)/bench/load/jointlimits-load \
 	  --spawn null=$(BUILD)/bench/load/jointlimits-null-server \
 	  --spawn real=$(BUILD)/server/jointlimits-server \
 	  --spawn 'real+metrics=$(BUILD)/server/jointlimits-server --metrics-listen 127.0.0.1:0' \
+	  --spawn 'real+avx2=$(BUILD)/server/jointlimits-server --simd avx2' \
 	  --repeat 2 --duration 3 \
 	  --scenarios 'S=1,W=32,B=1,J=30,clamp=1;S=1,W=8,B=64,J=30,clamp=1;S=1,W=1,B=1,J=30,clamp=1'
 

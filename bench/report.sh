@@ -163,12 +163,13 @@ if [[ $MODE == full || $MODE == quick ]]; then
   run_kernel "$KMIN" "$KREP"
 
   # --- 2. the service against the null service -------------------------------
+  # REAL: the real server's command line (default $SERVER).
   run_load() {  # tag, repeat, duration, scenarios...
     local tag=$1 rep=$2 dur=$3 sc=$4 hist=()
     # Histograms only where they are plotted (the headline's W = 1 runs).
     [[ $tag == headline ]] && hist=(--histograms)
     echo "report.sh: jointlimits-load $tag" >&2
-    "$LOAD" --spawn "null=$NULL" --spawn "real=$SERVER" \
+    "$LOAD" --spawn "null=$NULL" --spawn "real=${REAL:-$SERVER}" \
       --server-cpu "$SERVER_CPU" --client-cpu "$CLIENT_CPU" \
       --json "${hist[@]}" --tag "$tag" --repeat "$rep" \
       --duration "$dur" --warmup "$WARM" --scenarios "$sc" >> "$DATA/load.jsonl"
@@ -180,6 +181,19 @@ if [[ $MODE == full || $MODE == quick ]]; then
     HEAD+="S=1,W=1,B=1,J=30,clamp=$c;S=1,W=1,B=64,J=30,clamp=$c;"
   done
   run_load headline "$REPEAT" "$DUR" "$HEAD"
+  # Where the machine has AVX-512, the B = 1 and B = 64 scenarios and the
+  # sweep's batch sizes around the best again with the server's kernel capped
+  # at AVX2 (--simd avx2): most servers users rent have no AVX-512. Where it
+  # has none, the runs above are the AVX2 figures already.
+  if grep -qw avx512f /proc/cpuinfo; then
+    echo "simd_best=AVX3" >> "$DATA/machine.txt"
+    AVX2SC=""
+    for c in 0 1; do AVX2SC+="S=1,W=32,B=1,J=30,clamp=$c;S=1,W=8,B=64,J=30,clamp=$c;"; done
+    AVX2SC+="S=1,W=8,B=128,J=30,clamp=1;S=1,W=8,B=256,J=30,clamp=1;S=2,W=16,B=256,J=30,C=2,clamp=1"
+    REAL="$SERVER --simd avx2" run_load avx2 "$REPEAT" "$DUR" "$AVX2SC"
+  else
+    echo "simd_best=AVX2 or less" >> "$DATA/machine.txt"
+  fi
   speed_load
   # Throughput against batch size (one stream, 8 in flight).
   SWEEP=""

@@ -15,6 +15,7 @@ import glob
 import json
 import math
 import os
+import re
 import statistics
 from collections import defaultdict
 
@@ -33,6 +34,7 @@ KERNEL_NS_ONE_PER_CALL = 25.0
 KERNEL_MOTION_CLAMP_X_MEMCPY = 0.8
 SERVICE_B1 = 0.90
 SERVICE_B64 = 0.80
+SERVICE_B64_CLAMP_AVX2 = 0.85  # B = 64, clamp, with the kernel on AVX2
 SERVICE_P99_W1 = 1.25
 SERVICE_BEST_FRAMES = 1_000_000
 SPEED_OVERHEAD = 1.25  # the speed rule's cost: time with it / without it
@@ -187,7 +189,14 @@ class Report:
 
         ctx = bm.get("context", {})
         km = read_kv(os.path.join(self.data, "kernel_machine.txt"))
-        motion_joints = km.get("motion_joints", "the fitted")
+        # The motion set's joint count, as the benchmark's ratio table gives it
+        # (kernel_machine.txt keeps it only for a kernel-only run).
+        motion_joints = km.get("motion_joints")
+        if not motion_joints:
+            ratios = os.path.join(self.data, "kernel_ratios.txt")
+            found = re.search(r"real motion \((\d+) joints",
+                              open(ratios).read()) if os.path.exists(ratios) else None
+            motion_joints = found.group(1) if found else "the fitted"
         self.w("## The kernel (`jointlimits-bench`)")
         self.w()
         reps = max([b.get("repetitions", 1) for b in bm["benchmarks"]] + [1])
@@ -520,10 +529,12 @@ class Report:
                f"stream (reference: about {REFERENCE_NULL_B64_FRAMES / 1e6:.1f}M), check.")
         self.w()
 
-        # Best frames/s.
+        self.service_avx2(hdr, sep, res)
+
+        # Best frames/s (the best SIMD target's runs).
         top = None
         for k, g in self.groups.items():
-            if k[1] != "stream" or not k[7]:
+            if k[1] != "stream" or not k[7] or k[0] == "avx2":
                 continue
             r = g.get("real", [])
             if r:
@@ -573,6 +584,46 @@ class Report:
         self.w()
         self.w("![latency histograms](plots/latency_histograms.png)")
         self.w()
+
+    def service_avx2(self, hdr, sep, headline):
+        """The AVX2 figures: the runs tagged avx2 (the server capped with --simd
+        avx2) where the machine has AVX-512; the headline's otherwise."""
+        avx2 = sorted((k for k in self.groups if k[0] == "avx2"),
+                      key=lambda k: (k[7], k[2], k[4]))
+        if avx2:
+            self.w("### The kernel on AVX2 (`--simd avx2`)")
+            self.w()
+            self.w("The machine has AVX-512, which most rented servers do not: the same "
+                   "scenarios again with the real server's kernel capped at AVX2 (the null "
+                   "server has no kernel), in the same run.")
+            self.w()
+            self.w(hdr)
+            self.w(sep)
+            res = {}
+            for k in avx2:
+                res[(k[3], k[4], k[2], k[7])] = self.row(scen_name(k), self.groups[k])
+            self.w()
+            b64 = res.get((8, 64, 1, True))
+            top = max(((best(self.groups[k].get("real", []), "frames_per_s"), k)
+                       for k in avx2 if k[7]), default=None)
+            if top:
+                self.w(f"Best with AVX2: **{fmt(top[0])} frames/s** of 30 joints "
+                       f"({scen_name(top[1])}).")
+                self.w()
+        else:
+            if self.machine.get("simd_best", "").startswith("AVX3"):
+                return  # the machine has AVX-512 but the AVX2 runs are missing
+            b64 = headline.get((8, 64, True))
+            top = None
+        if b64:
+            x, _, c = b64
+            self.summary.append(("service B=64 (S=1 W=8) clamp, kernel on AVX2: real/null "
+                                 "frames/s", f">= {SERVICE_B64_CLAMP_AVX2:.2f}",
+                                 f"{x:.2f} (server CPU per batch null/real: {c:.2f})",
+                                 verdict(x >= SERVICE_B64_CLAMP_AVX2)))
+        if top:
+            self.summary.append(("service: best frames/s (J=30, clamp), kernel on AVX2",
+                                 "reported", fmt(top[0]), "-"))
 
     # -- plots ---------------------------------------------------------------
     def plot_sweep(self):
