@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "absl/base/attributes.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -39,11 +40,15 @@ CompiledLimitSet::Compile(const LimitSetSpec& spec) {
   return std::shared_ptr<const CompiledLimitSet>(std::move(set));
 }
 
-uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
-                                    const EvalOutput& out) const noexcept {
-  const size_t J = joint_count();
-  const size_t count = in.frame_count * J;
-  if (count == 0 || in.rotations == nullptr || out.status == nullptr) return 0;
+namespace {
+
+/// Any other call: the kernel on the whole batch, the speed rule, then the
+/// violating frames.
+ABSL_ATTRIBUTE_NOINLINE uint32_t EvaluateBatch(const internal::CompiledData& cd,
+                                               const EvalInput& in,
+                                               const EvalOutput& out,
+                                               size_t count) {
+  const size_t J = cd.joint_count;
   const bool speed = in.speed != nullptr &&
                      in.speed->frame_time_us != nullptr &&
                      in.speed->history != nullptr;
@@ -52,12 +57,11 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
   // then it clamps frame by frame itself.
   const bool clamp_each_frame =
       speed && out.clamped != nullptr && out.clamped == in.rotations;
-  internal::EvaluateDispatch(*data_, in.rotations, count, in.projection,
-                             out.status, out.swing_excess_deg,
-                             out.twist_excess_deg,
+  internal::EvaluateDispatch(cd, in.rotations, count, in.projection, out.status,
+                             out.swing_excess_deg, out.twist_excess_deg,
                              clamp_each_frame ? nullptr : out.clamped);
   if (speed) {
-    internal::ApplySpeedRule(*data_, in, out, clamp_each_frame);
+    internal::ApplySpeedRule(cd, in, out, clamp_each_frame);
   } else if (out.speed_excess_deg_s != nullptr) {
     std::memset(out.speed_excess_deg_s, 0, count * sizeof(float));
   }
@@ -90,6 +94,22 @@ uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
   return violating;
 }
 
+}  // namespace
+
+uint32_t CompiledLimitSet::Evaluate(const EvalInput& in,
+                                    const EvalOutput& out) const noexcept {
+  const size_t count = in.frame_count * joint_count();
+  if (count == 0 || in.rotations == nullptr || out.status == nullptr) return 0;
+  if (count <= internal::kSmallQuats && in.speed == nullptr &&
+      out.speed_excess_deg_s == nullptr) {
+    // A call per joint, as engines and IK solvers make: the small-call
+    // kernel directly.
+    return internal::EvaluateSmallDispatch(*data_, in.rotations, count,
+                                           in.projection, out);
+  }
+  return EvaluateBatch(*data_, in, out, count);
+}
+
 namespace {
 
 int64_t& ForcedTarget() {
@@ -100,6 +120,7 @@ int64_t& ForcedTarget() {
 void ApplyTargets() {
   const int64_t forced = ForcedTarget();
   hwy::SetSupportedTargetsForTest(forced);
+  internal::ForgetChosenKernels();
 }
 
 /// A cap name and the Highway target it stops at (0: none). On x86 a lower

@@ -753,7 +753,14 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
     st.swing_excess_deg =
         hn::IfThenElseZero(st.swing_out, SwingExcessDeg(d, st, st.k1, st.k2));
   }
-  if (proj == Projection::kNearest) NearestBoundary(cd, p, st);
+  if (proj == Projection::kNearest) {
+    // Through a copy: were the state's address to escape into the call, the
+    // whole state would live in memory on every path.
+    State<D> nearest = st;
+    NearestBoundary(cd, p, nearest);
+    st.ux = nearest.ux, st.uy = nearest.uy;
+    st.k1 = nearest.k1, st.k2 = nearest.k2;
+  }
 }
 
 /// Stage 3: the twist end and excess, the status byte, and the clamped

@@ -1,9 +1,9 @@
 // The evaluation kernel's loops over a batch, for every Highway target: the
 // contiguous loop (one joint, or per-lane joints), the joint-major
-// transposition of many-joint frames, the small-batch path, the tails and
-// the prefetches. Templated on the output mode; kernel_check.cc,
-// kernel_clamp.cc and kernel_any.cc each compile one mode, so that the three
-// compile in parallel.
+// transposition of many-joint frames, the tails and the prefetches (the
+// small-call path: kernel_small-inl.h). Templated on the output mode;
+// kernel_check.cc, kernel_clamp.cc and kernel_any.cc each compile one mode, so
+// that the three compile in parallel.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -31,8 +31,6 @@ namespace HWY_NAMESPACE {
 constexpr size_t kPrefetchBytes = 2048;
 /// Vectors per block: each stage runs over a block before the next.
 constexpr size_t kBlock = 3;
-/// Lanes of the small-batch path's vectors (128 bits).
-constexpr size_t kSmallLanes = 4;
 
 /// One vector of quaternions from `in` (interleaved), results to `offset`.
 template <class D, bool kUniform, OutputMode kMode>
@@ -223,36 +221,12 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   EvaluatePadded<D, kUniform, kMode>(cd, p, in + 4 * i, count - i, proj, rest);
 }
 
-/// At most kSmallLanes quaternions (a call per joint, as engines and IK
-/// solvers make): one 4-lane vector, tables by gather, nothing a full vector
-/// would pad or set up.
-template <bool kUniform, OutputMode kMode>
-HWY_NOINLINE void EvaluateSmall(const CompiledData& cd,
-                                const float* HWY_RESTRICT in, size_t count,
-                                Projection proj, const KernelOutputs& out) {
-  using D4 = hn::CappedTag<float, kSmallLanes>;
-  const Params<D4, kUniform> p{0};
-  if (count == kSmallLanes) {
-    EvaluateContiguous<D4, kUniform, kMode>(cd, p, in, proj, out, 0);
-  } else {
-    EvaluatePadded<D4, kUniform, kMode>(cd, p, in, count, proj, out);
-  }
-}
-
 template <OutputMode kMode>
 void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
                   Projection proj, const KernelOutputs& out) {
   using D = hn::ScalableTag<float>;
   const size_t J = cd.joint_count;
   const size_t N = hn::Lanes(D());
-  if (count <= kSmallLanes && N > kSmallLanes) {
-    if (J == 1) {
-      EvaluateSmall<true, kMode>(cd, in, count, proj, out);
-    } else {
-      EvaluateSmall<false, kMode>(cd, in, count, proj, out);
-    }
-    return;
-  }
   if (J == 1) {
     EvaluateAll<D, true, kMode>(cd, in, count, proj, out);
     return;

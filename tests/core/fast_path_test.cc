@@ -2,6 +2,7 @@
 // double-precision reference, on seeded random limits and rotations.
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -90,28 +91,88 @@ TEST_P(FastPathTest, RandomLimitsAndRotationsMatchTheReference) {
   EXPECT_EQ(failures, 0u) << "of " << checked << " answers:" << summary;
 }
 
-/// Calls of 1 to 4 quaternions (the small-call path, as engines clamp one
-/// joint at a time): one-joint sets in calls of k quaternions, sets of 2 to 4
-/// joints one frame per call, every output variant, against the reference.
-TEST_P(FastPathTest, SmallCallsMatchTheReference) {
+/// Every fifth quaternion of `in` made a hygiene case in turn: scaled up
+/// or down (renormalized), a NaN or infinite component, zero, or below
+/// kMinNorm (invalid).
+std::vector<float> WithHygieneCases(std::vector<float> in) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (size_t e = 2, k = 0; 4 * e < in.size(); e += 5, ++k) {
+    float* q = &in[4 * e];
+    switch (k % 6) {
+      case 0:
+        for (int c = 0; c < 4; ++c) q[c] *= 2.5f;
+        break;
+      case 1:
+        for (int c = 0; c < 4; ++c) q[c] *= 1e-3f;
+        break;
+      case 2:
+        q[1] = nan;
+        break;
+      case 3:
+        q[3] = -inf;
+        break;
+      case 4:
+        q[0] = q[1] = q[2] = q[3] = 0.0f;
+        break;
+      default:
+        for (int c = 0; c < 4; ++c) q[c] *= 1e-7f;
+        break;
+    }
+  }
+  return in;
+}
+
+/// Calls of few quaternions, as engines and IK solvers make (one joint at a
+/// time, one frame at a time): the small-call path (at most 4 quaternions)
+/// and the batch loops just above it (one to two full vectors of any
+/// target, with their tails). One-joint sets in calls of 1 to 33
+/// quaternions, sets of 2 to 4 joints in calls of 1 to 3 frames; every
+/// output variant (in-place clamp among them), both projections, unit and
+/// hygiene inputs; every answer against the reference, and the returned
+/// count of violating frames against the status bytes.
+TEST_P(FastPathTest, FewQuaternionsPerCallMatchTheReference) {
   ScopedFastPath path(GetParam());
-  size_t checked = 0, failures = 0;
+  size_t checked = 0, failures = 0, calls = 0;
   for (const RandomCase& c : RandomCases()) {
     const size_t joints = c.spec.joints.size();
     if (joints > 4) continue;
-    const size_t n = std::min<size_t>(c.frames * joints, 96);
+    const size_t n = std::min<size_t>(c.frames * joints, 72) / joints * joints;
+    const std::vector<float> all =
+        WithHygieneCases({c.in.begin(), c.in.begin() + 4 * n});
     for (Projection p : {Projection::kRadial, Projection::kNearest}) {
-      const std::vector<ref::Result>& want = c.For(p);
-      for (size_t k = 1; k <= 4; ++k) {
-        // k quaternions per call: k frames of one joint, or one frame.
-        const size_t per_call = joints == 1 ? k : joints;
-        if (joints > 1 && k > 1) break;
+      std::vector<ref::Result> want;
+      for (size_t e = 0; e < n; ++e) {
+        want.push_back(
+            ref::Evaluate(c.spec.joints[e % joints], ToDouble(&all[4 * e]), p));
+      }
+      // One joint: 1 to 9 quaternions, and one and two vectors of 8 and 16
+      // lanes with one more and one fewer; more joints: 1 to 3 frames.
+      std::vector<size_t> frame_counts = {1, 2, 3};
+      if (joints == 1) {
+        frame_counts = {1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 31, 32, 33};
+      }
+      for (size_t frames : frame_counts) {
+        const size_t per_call = frames * joints;
         for (const Outputs& o : kVariants) {
           for (size_t e0 = 0; e0 + per_call <= n; e0 += per_call) {
-            const std::vector<float> in(c.in.begin() + 4 * e0,
-                                        c.in.begin() + 4 * (e0 + per_call));
-            const BatchResult got =
-                RunBatch(*c.set, in, per_call / joints, p, o);
+            const std::vector<float> in(all.begin() + 4 * e0,
+                                        all.begin() + 4 * (e0 + per_call));
+            const BatchResult got = RunBatch(*c.set, in, frames, p, o);
+            ++calls;
+            uint32_t outside = 0;
+            for (size_t f = 0; f < frames; ++f) {
+              bool any = false;
+              for (size_t j = 0; j < joints; ++j) {
+                any = any || (got.status[f * joints + j] & kStatusOutside);
+              }
+              outside += any;
+            }
+            if (got.frames_outside != outside && ++failures <= 12) {
+              ADD_FAILURE() << per_call << " per call from " << e0 << ": "
+                            << got.frames_outside << " violating frames, "
+                            << outside << " by the status bytes";
+            }
             for (size_t l = 0; l < per_call; ++l) {
               const size_t e = e0 + l;
               KernelAnswer a;
@@ -122,7 +183,7 @@ TEST_P(FastPathTest, SmallCallsMatchTheReference) {
               }
               if (!got.clamped.empty()) a.clamped = &got.clamped[4 * l];
               ++checked;
-              auto m = MatchesReference(c.spec.joints[e % joints], &c.in[4 * e],
+              auto m = MatchesReference(c.spec.joints[e % joints], &all[4 * e],
                                         p, want[e], a);
               if (!m && ++failures <= 12) {
                 ADD_FAILURE()
@@ -137,8 +198,9 @@ TEST_P(FastPathTest, SmallCallsMatchTheReference) {
       }
     }
   }
-  EXPECT_GT(checked, 0u);
-  EXPECT_EQ(failures, 0u) << "of " << checked << " answers";
+  EXPECT_GT(calls, 0u);
+  EXPECT_EQ(failures, 0u) << "of " << checked << " answers in " << calls
+                          << " calls";
 }
 
 TEST_P(FastPathTest, ReturnsTheNumberOfFramesWithAJointOutside) {
