@@ -6,8 +6,9 @@
 //
 //   jointlimits-kernel-icount WORKLOAD MODE [TARGET]
 //   WORKLOAD: poly8 | poly64 | ellipse (random rotations, one joint,
-//   bench/sample_limits.h) | frame30 (30 joints) | motion (the data/mocap
-//   clips, bench/motion_workload.h) | one (poly8, one quaternion per call);
+//   bench/sample_limits.h) | frame30 (30 joints) | frame1 (the same, one
+//   frame per call) | motion (the data/mocap clips,
+//   bench/motion_workload.h) | one (poly8, one quaternion per call);
 //   MODE: check | clamp; TARGET: a name from SimdTargetName (default AVX2).
 #include <cstdio>
 #include <memory>
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   constexpr size_t kQuats = 1 << 16;
   std::shared_ptr<const jl::CompiledLimitSet> set;
   std::vector<float> in;
-  if (shape == "frame30") {
+  if (shape == "frame30" || shape == "frame1") {
     set = *jl::CompiledLimitSet::Compile(jl::bench::Skeleton30());
   } else if (shape == "motion") {
     absl::StatusOr<jl::bench::MotionWorkload> w =
@@ -66,8 +67,9 @@ int main(int argc, char** argv) {
   const size_t frames = quats / set->joint_count();
   uint32_t violating = 0;
   for (int r = 0; r < 3; ++r) {
-    if (shape == "one") {
-      for (size_t i = 0; i < quats; ++i) {
+    if (shape == "one" || shape == "frame1") {
+      const size_t J = set->joint_count();
+      for (size_t i = 0; i + J <= quats; i += J) {
         violating +=
             set->Evaluate({in.data() + 4 * i, 1, jl::Projection::kRadial},
                           {st.data() + i, nullptr, nullptr,

@@ -5,7 +5,9 @@
 # runs 16 lanes with about the same instructions per vector).
 #   batches: EvaluateDispatch (the kernel), inclusive, per quaternion;
 #   one:     CompiledLimitSet::Evaluate, inclusive, per call of one
-#            quaternion (the call's whole cost, poly8).
+#            quaternion (the call's whole cost, poly8);
+#   frame1:  CompiledLimitSet::Evaluate, inclusive, per quaternion of calls
+#            of one 30-joint frame each (the service's B=1).
 #
 #   bench/kernel_icount.sh [TARGET]      # BUILD (default build/release)
 set -euo pipefail
@@ -18,9 +20,9 @@ TARGET=${1:-AVX2}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 printf '%-8s %7s %7s   (instructions per quaternion, %s)\n' workload check clamp "$TARGET"
-for shape in poly8 poly64 ellipse frame30 motion one; do
+for shape in poly8 poly64 ellipse frame30 motion one frame1; do
   fn="::EvaluateDispatch("
-  [[ $shape == one ]] && fn="CompiledLimitSet::Evaluate("
+  [[ $shape == one || $shape == frame1 ]] && fn="CompiledLimitSet::Evaluate("
   row=()
   for mode in check clamp; do
     valgrind --tool=callgrind --callgrind-out-file="$tmp/cg" "$BIN" "$shape" "$mode" \
