@@ -5,16 +5,20 @@
 /// split from (x, y, z, w) order by a 4 x 4 transpose inside each 128-bit
 /// block (eight shuffles per N quaternions, half of a full deinterleave on
 /// AVX-512; it permutes the quaternions among the lanes, and their
-/// thresholds are permuted alike), and each frame's transposed groups are
-/// kept for the next frame's test, so a batch is transposed once. Per lane:
-/// six 2 x 2 determinants p_i f_k - p_k f_i (a multiply and a fused
-/// multiply-subtract each), their squares summed into w, and w > lo with
-/// lo = sin^2(theta_max / 2) less a margin over the float32 rounding and the
-/// norms' leeway (speed_rule.cc), so that no turn above theta_max is
-/// missed; the few that pass are decided in double precision. That float32
-/// bound holds for norms near 1: a non-unit input (kStatusRenormalized) is the
-/// caller's to decide exactly, and a non-finite one (whose test is false) gets
-/// no verdict anyway. No division, square root or trigonometry.
+/// thresholds are permuted alike). The groups are taken one after the
+/// other, each through a run of frames, so that the previous frame's
+/// components stay in registers: per group and frame, four loads, the
+/// transpose, and eleven operations,
+///   a = |f - p|^2 (four differences, a multiply, three fused
+///   multiply-adds), candidate iff min(a, 4.009 - a) > lo,
+/// with lo = sin^2(theta_max / 2) less the norms' leeway (speed_rule.cc), so
+/// that no turn above theta_max is missed; the few that pass are decided in
+/// double precision. The sum of squared differences keeps its relative
+/// precision however small the turn (no cancellation, unlike 1 - <p, f>^2).
+/// That bound holds for norms near 1: a non-unit input (kStatusRenormalized)
+/// is the caller's to decide exactly, and a non-finite one (whose test is
+/// false) gets no verdict anyway. No division, square root or trigonometry.
+#include <algorithm>
 #include <cstring>
 
 #undef HWY_TARGET_INCLUDE
@@ -65,16 +69,7 @@ HWY_INLINE void Load4(D d, const float* HWY_RESTRICT q, V& x, V& y, V& z,
 #endif
 }
 
-/// The lane Load4 puts quaternion `i` (of N) in, and the quaternion in
-/// lane `l`.
-HWY_INLINE size_t LaneOf(size_t i, size_t N) {
-  if constexpr (kBlocks) {
-    const size_t blocks = N / 4;
-    return 4 * (i % blocks) + i / blocks;
-  } else {
-    return i;
-  }
-}
+/// The quaternion (of N) that Load4 puts in lane `l`.
 HWY_INLINE size_t QuatOf(size_t l, size_t N) {
   if constexpr (kBlocks) {
     return (l % 4) * (N / 4) + l / 4;
@@ -103,37 +98,58 @@ HWY_INLINE void LoadGroup(D d, const float* q, size_t avail, V& x, V& y, V& z,
   Load4(d, buf, x, y, z, w);
 }
 
+/// The upper bound of |f + p|^2 = 2 (|p|^2 + |f|^2) - |f - p|^2 used below,
+/// less |f - p|^2: 4 (1 + 1.01e-3)^2 = 4.00808 for norms within the
+/// kernel's tolerance (1e-3, and its float32 rounding), and a margin over
+/// the rounding of |f - p|^2.
+constexpr float kSumBound = 4.009f;
+
 /// The lanes whose turn from p to f may exceed their threshold (lo, in lane
-/// order): w > lo with w = sum_{i<k} (p_i f_k - p_k f_i)^2 =
-/// |p|^2 |f|^2 - <p, f>^2 (Lagrange's identity), whose six 2 x 2
-/// determinants keep their precision for small turns where <p, f>^2 against
-/// |p|^2 |f|^2 would cancel. (The norms are within 1e-3 of 1: lo allows for
-/// them.)
-HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V lo) {
-  const V dxy = hn::MulSub(px, fy, hn::Mul(py, fx));
-  const V dxz = hn::MulSub(px, fz, hn::Mul(pz, fx));
-  const V dxw = hn::MulSub(px, fw, hn::Mul(pw, fx));
-  const V dyz = hn::MulSub(py, fz, hn::Mul(pz, fy));
-  const V dyw = hn::MulSub(py, fw, hn::Mul(pw, fy));
-  const V dzw = hn::MulSub(pz, fw, hn::Mul(pw, fz));
-  // Summed as a tree: three short chains instead of one of six.
-  const V w1 = hn::MulAdd(dxz, dxz, hn::Mul(dxy, dxy));
-  const V w2 = hn::MulAdd(dyz, dyz, hn::Mul(dxw, dxw));
-  const V w3 = hn::MulAdd(dzw, dzw, hn::Mul(dyw, dyw));
-  const V w = hn::Add(hn::Add(w1, w2), w3);
-  return hn::Gt(w, lo);
+/// order): min(a, kSumBound - a) > lo with a = |f - p|^2. For norms within
+/// 1e-3 of 1, a turn of theta has |f -+ p|^2 >= 4 |p| |f| sin^2(alpha / 2)
+/// >= |p| |f| sin^2(theta / 2) (alpha = theta / 2 or pi - theta / 2, the 4-D
+/// angle between p and +-f), on both sides; a is the sum of four squared
+/// differences (exact where p and f are close, Sterbenz), so it keeps its
+/// relative precision however small the turn, and the other side's bound
+/// kSumBound - a is exact where it is the smaller. 4.0 never passes.
+HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V lo,
+                  V sum_bound) {
+  const V ex = hn::Sub(fx, px), ey = hn::Sub(fy, py);
+  const V ez = hn::Sub(fz, pz), ew = hn::Sub(fw, pw);
+  const V a = hn::MulAdd(
+      ew, ew, hn::MulAdd(ez, ez, hn::MulAdd(ey, ey, hn::Mul(ex, ex))));
+  return hn::Gt(hn::Min(a, hn::Sub(sum_bound, a)), lo);
 }
 
-/// Appends base + i for the quaternions i of a group whose lanes are in
-/// `pass`, ascending.
-HWY_INLINE size_t Emit(D d, M pass, size_t base, uint32_t* out, size_t n) {
-  uint8_t bits[HWY_MAX_BYTES / 8 + 8] = {};
-  hn::StoreMaskBits(d, pass, bits);
+/// Candidates are marked in a bitmap of one bit per quaternion of a run of
+/// frames (bit k J + j: frame k of the run, joint j), then listed in
+/// ascending order; a run is at most kRunBits quaternions (whole frames).
+constexpr size_t kRunBits = 1024;
+static_assert(kRunBits >= kMaxJointsPerSet, "a frame fits a run");
+
+/// Marks in `bits` base + i for the quaternions i of a group whose lanes are
+/// in `pass`.
+HWY_INLINE void Mark(D d, M pass, size_t base, uint64_t* bits) {
+  uint8_t lanes[HWY_MAX_BYTES / 8 + 8] = {};
+  hn::StoreMaskBits(d, pass, lanes);
   const size_t N = hn::Lanes(d);
-  for (size_t i = 0; i < N; ++i) {
-    const size_t l = LaneOf(i, N);
-    if ((bits[l >> 3] >> (l & 7)) & 1)
-      out[n++] = static_cast<uint32_t>(base + i);
+  for (size_t l = 0; l < N; ++l) {
+    if ((lanes[l >> 3] >> (l & 7)) & 1) {
+      const size_t b = base + QuatOf(l, N);
+      bits[b >> 6] |= uint64_t{1} << (b & 63);
+    }
+  }
+}
+
+/// Appends base + b for the bits b set in the `words` words of `bits`,
+/// ascending.
+HWY_INLINE size_t List(const uint64_t* bits, size_t words, size_t base,
+                       uint32_t* out, size_t n) {
+  for (size_t i = 0; i < words; ++i) {
+    for (uint64_t w = bits[i]; w != 0; w &= w - 1) {
+      out[n++] = static_cast<uint32_t>(base + 64 * i +
+                                       hwy::Num0BitsBelowLS1Bit_Nonzero64(w));
+    }
   }
   return n;
 }
@@ -146,63 +162,59 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
   const size_t N = hn::Lanes(d);
   const size_t J = joint_count;
   // A frame is G groups of N quaternions (the last one partial), each
-  // transposed on its own: a frame's groups and the previous frame's line
-  // up, and the previous frame's transposed groups are kept for the next.
+  // transposed on its own, so that a frame's groups and the previous
+  // frame's line up.
   const size_t G = (J + N - 1) / N;
   constexpr size_t kSlots = kMaxJointsPerSet + HWY_LANES(float);
-  HWY_ALIGN float lol[kSlots];  // thresholds in lane order, 4: padding
+  HWY_ALIGN float lol[kSlots];  // thresholds in lane order, 4: no joint
   for (size_t g = 0; g < G; ++g) {
     for (size_t l = 0; l < N; ++l) {
       const size_t q = g * N + QuatOf(l, N);
       lol[g * N + l] = q < J ? lo[q] : 4.0f;
     }
   }
-  // Lanes of the last group that hold a joint.
-  HWY_ALIGN float lane_quat[HWY_LANES(float)];
-  for (size_t l = 0; l < N; ++l)
-    lane_quat[l] = static_cast<float>(QuatOf(l, N));
-  const M last_real = hn::Lt(hn::Load(d, lane_quat),
-                             hn::Set(d, static_cast<float>(J - (G - 1) * N)));
-  // The previous frame's groups, transposed.
-  HWY_ALIGN float prev_t[4 * kSlots];
-  V x, y, z, w;
-  if (prev_frames == nullptr) {
-    for (size_t g = 0; g < G; ++g) {
-      LoadGroup(d, first_prev + 4 * g * N, J - g * N, x, y, z, w);
-      float* t = prev_t + 4 * g * N;
-      hn::Store(x, d, t);
-      hn::Store(y, d, t + N);
-      hn::Store(z, d, t + 2 * N);
-      hn::Store(w, d, t + 3 * N);
-    }
-  }
+  const V sum_bound = hn::Set(d, kSumBound);
+  const size_t run = kRunBits / J;
   size_t n = 0;
-  for (size_t k = 0; k < frame_count; ++k) {
-    const float* fk = frames + 4 * J * k;
-    const size_t avail = (frame_count - k) * J;
+  for (size_t k0 = 0; k0 < frame_count; k0 += run) {
+    const size_t run_frames = std::min(run, frame_count - k0);
+    uint64_t bits[kRunBits / 64];
+    const size_t words = (run_frames * J + 63) / 64;
+    std::memset(bits, 0, words * sizeof(uint64_t));
+    bool any = false;
     for (size_t g = 0; g < G; ++g) {
-      V fx, fy, fz, fw, px, py, pz, pw;
-      LoadGroup(d, fk + 4 * g * N, avail - g * N, fx, fy, fz, fw);
-      if (prev_frames != nullptr) {
-        LoadGroup(d, prev_frames + 4 * (J * k + g * N), avail - g * N, px, py,
-                  pz, pw);
-      } else {
-        float* t = prev_t + 4 * g * N;
-        px = hn::Load(d, t);
-        py = hn::Load(d, t + N);
-        pz = hn::Load(d, t + 2 * N);
-        pw = hn::Load(d, t + 3 * N);
-        hn::Store(fx, d, t);
-        hn::Store(fy, d, t + N);
-        hn::Store(fz, d, t + 2 * N);
-        hn::Store(fw, d, t + 3 * N);
+      const size_t q0 = g * N;  // the group's first joint
+      const V lo_g = hn::Load(d, lol + q0);
+      V px = hn::Zero(d), py = px, pz = px, pw = px;
+      if (prev_frames == nullptr) {
+        // Frame k0's previous rotations: first_prev, or frame k0 - 1.
+        if (k0 == 0) {
+          LoadGroup(d, first_prev + 4 * q0, J - q0, px, py, pz, pw);
+        } else {
+          LoadGroup(d, frames + 4 * (J * (k0 - 1) + q0),
+                    (frame_count - k0 + 1) * J - q0, px, py, pz, pw);
+        }
       }
-      M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, hn::Load(d, lol + g * N));
-      if (g + 1 == G) pass = hn::And(pass, last_real);
-      if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
-        n = Emit(d, pass, J * k + g * N, out, n);
+      for (size_t k = k0; k < k0 + run_frames; ++k) {
+        // Quaternions that may be read from the group's first on.
+        const size_t avail = (frame_count - k) * J - q0;
+        V fx, fy, fz, fw;
+        LoadGroup(d, frames + 4 * (J * k + q0), avail, fx, fy, fz, fw);
+        if (prev_frames != nullptr) {
+          LoadGroup(d, prev_frames + 4 * (J * k + q0), avail, px, py, pz, pw);
+        }
+        const M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, lo_g, sum_bound);
+        if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
+          Mark(d, pass, (k - k0) * J + q0, bits);
+          any = true;
+        }
+        px = fx;
+        py = fy;
+        pz = fz;
+        pw = fw;
       }
     }
+    if (any) n = List(bits, words, k0 * J, out, n);
   }
   return n;
 }

@@ -15,15 +15,16 @@ namespace jointlimits::internal {
 /// frame 0. `lo`: joint_count thresholds.
 ///
 /// Writes to `out` (room for frame_count x joint_count) the indices
-/// k joint_count + j, ascending, for which w > lo_j in float32,
-/// w = sum_{i<k} (p_i f_k - p_k f_i)^2 = |p|^2 |f|^2 - <p, f>^2: for
-/// quaternions within 1e-3 of unit length, whose |p|^2 |f|^2 lo_j allows
-/// for; those farther (status bit kStatusRenormalized) the caller decides
-/// without the filter. Returns how many. Runs on the best enabled SIMD target
+/// k joint_count + j, ascending, for which min(a, 4.009 - a) > lo_j in
+/// float32, a = |f - p|^2 (p the previous rotation, f frame k's): for
+/// quaternions within 1e-3 of unit length, every turn whose
+/// sin^2(theta / 2) exceeds lo_j / 0.998 (speed_rule.cc chooses lo_j); those
+/// farther (status bit kStatusRenormalized) the caller decides without the
+/// filter. Returns how many. Runs on the best enabled SIMD target
 /// (SetSimdMode / ForceSimdTarget).
 size_t SpeedCandidates(const float* first_prev, const float* prev_frames,
                        const float* frames, size_t frame_count,
-                       size_t joint_count, const float* lo, uint32_t* out);
+                       size_t joint_count, const float* c, uint32_t* out);
 
 }  // namespace jointlimits::internal
 

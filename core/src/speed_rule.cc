@@ -43,7 +43,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
-/// A threshold no turn reaches: sin^2 of a half angle is at most 1.
+/// The filter's allowance for norms (1e-3 from unit, and their rounding):
+/// below (1 - 1.01e-3)^2 = 0.99798.
+constexpr double kNormLeeway = 0.997;
+/// A threshold no turn reaches: sin^2 of a half angle is at most 1, and the
+/// filter's measure at most about 2.
 constexpr double kNever = 4.0;
 
 /// Per joint, for one frame gap: s2 = sin^2(theta_max / 2), theta_max =
@@ -67,15 +71,19 @@ void ComputeThresholds(const CompiledData& cd, uint64_t dt_us, Thresholds* th) {
     }
     const double s = std::sin(0.5 * max_deg * kDegToRad);
     const double s2 = s * s;
-    // The filter tests w > lo for quaternions within 1e-3 of unit length
-    // (the others are decided exactly): a turn above theta_max has
-    // w > s2 |p|^2 |f|^2 >= s2 (1 - 1e-3)^4, and the float32 w is off by at
-    // most ~1.5e-7 sqrt(w) + 4e-7 w (each determinant to a few ulps of
-    // |p| |f|). The margin below is several times that, so no turn above
-    // theta_max is missed, however small theta_max.
-    constexpr double kNormLeeway = 0.996;  // < (1 - 1e-3)^4
-    th->lo[j] = static_cast<float>(
-        std::max(0.0, s2 * kNormLeeway * (1.0 - 4e-6) - 1e-6 * s - 1e-13));
+    // The filter tests min(a, 4.009 - a) > lo, a = |f - p|^2 in float32,
+    // for quaternions within 1e-3 of unit length (the others are decided
+    // exactly): a turn above theta_max has |f -+ p|^2 > s2 |p| |f| >=
+    // s2 (1 - 1.01e-3)^2 on both sides, and the float32 a is within 6u of a
+    // (u = 2^-24: four exact or once-rounded differences, their squares
+    // summed by fused multiply-adds), so lo = 0.997 s2, rounded down, misses
+    // no turn above theta_max. Below 1e-30 (a limit of about 1e-13 degrees
+    // per frame), a's underflow would matter: every turn is a candidate.
+    float lo = static_cast<float>(kNormLeeway * s2);
+    if (static_cast<double>(lo) > kNormLeeway * s2) {
+      lo = std::nextafter(lo, 0.0f);
+    }
+    th->lo[j] = s2 < 1e-30 ? -1.0f : lo;
     th->s2[j] = s2;
   }
 }
@@ -173,13 +181,19 @@ void TurnToward(const float* p32, const float* f32, const Turn& t, double s2,
 
 namespace {
 
-/// The OR of n bytes, 8 at a time.
+/// The OR of n bytes, 32 at a time (four independent words, which the
+/// compiler turns into vector ORs), then 8, then 1.
 uint8_t OrBytes(const uint8_t* p, size_t n) {
-  uint64_t any = 0, w;
+  uint64_t a[4] = {0, 0, 0, 0}, w[4];
   size_t i = 0;
+  for (; i + 32 <= n; i += 32) {
+    std::memcpy(w, p + i, 32);
+    for (int k = 0; k < 4; ++k) a[k] |= w[k];
+  }
+  uint64_t any = (a[0] | a[1]) | (a[2] | a[3]);
   for (; i + 8 <= n; i += 8) {
-    std::memcpy(&w, p + i, 8);
-    any |= w;
+    std::memcpy(w, p + i, 8);
+    any |= w[0];
   }
   for (; i < n; ++i) any |= p[i];
   any |= any >> 32;

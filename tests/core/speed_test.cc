@@ -357,6 +357,87 @@ TEST_P(SpeedTest, MatchesTheDefinitionOnRandomMotion) {
   }
 }
 
+/// The turn between a and b in degrees, from Lagrange's identity in double
+/// (2 atan2(sqrt(w), |<a, b>|)): precise for the smallest turns, where
+/// 2 acos loses digits.
+double PreciseTurnDeg(const float* a, const float* b) {
+  double dot = 0, w = 0;
+  for (int i = 0; i < 4; ++i) {
+    dot += double{a[i]} * b[i];
+    for (int k = i + 1; k < 4; ++k) {
+      const double det = double{a[i]} * b[k] - double{a[k]} * b[i];
+      w += det * det;
+    }
+  }
+  return 2.0 * std::atan2(std::sqrt(w), std::abs(dot)) * kRadToDeg;
+}
+
+TEST_P(SpeedTest, TurnsJustOverTheLimitAreNeverMissed) {
+  // 40 joints (partial SIMD groups), each allowed from 0.001 to 170 deg per
+  // frame, turning about random axes by 1 to 1.0005 times that (and now and
+  // then a little less), with norms up to 0.9e-3 from unit (not
+  // renormalized) and random signs: every turn over the limit, by the
+  // rule's definition in double, is flagged, whatever the float32 filter's
+  // rounding, and none under it.
+  constexpr size_t kJ = 40, kF = 40;
+  constexpr int64_t kDtUs = 10000;
+  std::mt19937_64 rng(4242);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  LimitSetSpec spec = FreeSet(kJ, 1.0);
+  std::vector<double> allowed_deg(kJ);
+  for (size_t j = 0; j < kJ; ++j) {
+    allowed_deg[j] = std::pow(10.0, -3.0 + u(rng) * (3.0 + std::log10(170.0)));
+    spec.joints[j].max_speed_deg_s = allowed_deg[j] / (kDtUs * 1e-6);
+  }
+  auto set = CompileOrDie(spec);
+  std::vector<float> in;
+  std::vector<std::array<double, 4>> cur(kJ);
+  for (size_t j = 0; j < kJ; ++j) cur[j] = ref::ToXyzw(UniformQuat(rng));
+  for (size_t f = 0; f < kF; ++f) {
+    for (size_t j = 0; j < kJ; ++j) {
+      if (f > 0) {
+        const double factor =
+            u(rng) < 0.1 ? 1.0 - 1e-3 * u(rng) : 1.0 + 5e-4 * u(rng);
+        const ref::Quat axis = UniformQuat(rng);
+        const std::array<double, 4> a = ref::ToXyzw(axis);
+        const auto turn = AxisAngle(a[0], a[1], a[2], allowed_deg[j] * factor);
+        const std::array<double, 4> c = cur[j];
+        const double tx = turn[0], ty = turn[1], tz = turn[2], tw = turn[3];
+        cur[j] = {tw * c[0] + tx * c[3] + ty * c[2] - tz * c[1],
+                  tw * c[1] + ty * c[3] + tz * c[0] - tx * c[2],
+                  tw * c[2] + tz * c[3] + tx * c[1] - ty * c[0],
+                  tw * c[3] - tx * c[0] - ty * c[1] - tz * c[2]};
+      }
+      const double scale =
+          (u(rng) < 0.5 ? -1.0 : 1.0) * (1.0 + 0.9e-3 * (2.0 * u(rng) - 1.0));
+      for (double c : cur[j]) in.push_back(static_cast<float>(c * scale));
+    }
+  }
+  const auto t = Times(kF, 0, kDtUs);
+  for (bool clamp : {false, true}) {
+    History h(kJ);
+    SpeedResult r = RunSpeed(*set, in, t, &h, clamp);
+    size_t over = 0, under = 0;
+    for (size_t f = 1; f < kF; ++f) {
+      for (size_t j = 0; j < kJ; ++j) {
+        const size_t i = f * kJ + j, p = (f - 1) * kJ + j;
+        ASSERT_EQ(r.status[i] & (kStatusRenormalized | kStatusInvalidInput), 0);
+        const float* prev = clamp ? &r.clamped[4 * p] : &in[4 * p];
+        const double ratio = PreciseTurnDeg(prev, &in[4 * i]) / allowed_deg[j];
+        if (std::abs(ratio - 1.0) < 1e-9) continue;  // double's own rounding
+        const bool too_fast = (r.status[i] & kStatusTooFast) != 0;
+        EXPECT_EQ(too_fast, ratio > 1.0)
+            << "clamp " << clamp << " frame " << f << " joint " << j
+            << " allowed " << allowed_deg[j] << " deg, turn / allowed - 1 "
+            << ratio - 1.0;
+        (ratio > 1.0 ? over : under)++;
+      }
+    }
+    // The turns just over their limit are most of them.
+    EXPECT_GT(over, (kF - 1) * kJ / 2) << clamp;
+  }
+}
+
 TEST_P(SpeedTest, SplittingABatchKeepsTheAnswers) {
   std::mt19937_64 rng(77);
   LimitSetSpec spec = RandomSet(rng, 5);

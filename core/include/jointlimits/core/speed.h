@@ -17,14 +17,18 @@
 /// w = |q_p|^2 |q_f|^2 - <q_p, q_f>^2 = sum_{i<k} (p_i f_k - p_k f_i)^2
 /// (Lagrange's identity, which keeps its precision for small turns, where
 /// 1 - <q_p, q_f>^2 cancels), a turn exceeds theta_max iff
-/// w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2. A SIMD filter in float32 tests
-/// that, with a margin over its rounding, in one pass over a batch's frames
-/// (each frame's transposed joints kept for the next); sin^2(theta_max / 2)
-/// per joint is computed once per distinct frame gap and set, not per
-/// quaternion. The few joints that pass (and any input not within 1e-3 of
-/// unit length) are decided in double precision, and only for those too
-/// fast are the angle, 2 atan2(sqrt(w), |<q_p, q_f>|), and the turned
-/// rotation, (sin(theta_max/2) n, cos(theta_max/2)) q_p with n the axis of
+/// w > sin^2(theta_max / 2) |q_p|^2 |q_f|^2. A SIMD filter in float32 first
+/// passes every turn that may: |q_f -+ q_p|^2 >= |q_p| |q_f|
+/// sin^2(theta / 2) on both sides, and the sum of squared differences keeps
+/// its precision for small turns too; its threshold allows for the norms
+/// (within 1e-3 of unit) and its rounding. It takes a batch's joints a SIMD
+/// group at a time through the frames, each frame's transposed joints kept
+/// in registers for the next; sin^2(theta_max / 2) per joint is computed
+/// once per distinct frame gap and set, not per quaternion. The few joints
+/// that pass (and any input not within 1e-3 of unit length) are decided in
+/// double precision, and only for those too fast are the angle,
+/// 2 atan2(sqrt(w), |<q_p, q_f>|), and the turned rotation,
+/// (sin(theta_max/2) n, cos(theta_max/2)) q_p with n the axis of
 /// q_f q_p^-1, computed. No trigonometric call per quaternion.
 ///
 /// With a clamp, the previous rotation is the clamped result: a joint held
