@@ -11,16 +11,26 @@ target_link_libraries(jointlimits_motion_workload
 target_compile_definitions(jointlimits_motion_workload
   PUBLIC JOINTLIMITS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The speed rule's workload: a real 30-joint clip with speed limits fitted to
+# the other clips of its subject (clip30.h).
+add_library(jointlimits_clip30 STATIC clip30.cc)
+target_link_libraries(jointlimits_clip30
+  PUBLIC jointlimits_core PRIVATE jointlimits_fit jointlimits_motion)
+target_compile_definitions(jointlimits_clip30 PRIVATE
+  JOINTLIMITS_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # jointlimits-bench: the core's figures (Google Benchmark; not a timed test).
 # speed_bench.cc: the speed rule on a real clip (with limits fitted to it).
 add_executable(jointlimits-bench kernel_bench.cc speed_bench.cc)
 target_link_libraries(jointlimits-bench PRIVATE jointlimits_core jointlimits_reference
                                                 jointlimits_paper_table
-                                                jointlimits_motion_workload jointlimits_fit
-                                                jointlimits_motion benchmark::benchmark)
-target_compile_definitions(jointlimits-bench PRIVATE
-  JOINTLIMITS_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                                jointlimits_motion_workload jointlimits_clip30
+                                                benchmark::benchmark)
 add_subdirectory(load)
+
+# jointlimits-speed-icount: the speed rule under callgrind (bench/speed_icount.sh).
+add_executable(jointlimits-speed-icount speed_icount.cc)
+target_link_libraries(jointlimits-speed-icount PRIVATE jointlimits_clip30)
 
 # jointlimits-kernel-icount: the kernel under callgrind (bench/kernel_icount.sh).
 add_executable(jointlimits-kernel-icount kernel_icount.cc)

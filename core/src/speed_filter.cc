@@ -154,6 +154,57 @@ HWY_INLINE size_t List(const uint64_t* bits, size_t words, size_t base,
   return n;
 }
 
+/// One group (joints q0 .. q0 + N - 1) through frames k0 .. k1 - 1 of
+/// `frames` (frame_count frames of J joints), each frame against the one
+/// before, the first against p (transposed): marks the candidates in `bits`
+/// (bit (k - k0) J + q0 + i) and returns whether there was any. Two frames
+/// at a time where whole groups may be read (no register copies, one test
+/// for both), then one at a time.
+HWY_INLINE bool GroupThroughFrames(D d, const float* frames, size_t frame_count,
+                                   size_t J, size_t q0, size_t k0, size_t k1,
+                                   V px, V py, V pz, V pw, V lo, V sum_bound,
+                                   uint64_t* bits) {
+  const size_t N = hn::Lanes(d);
+  // Frame k's group may be read whole while (frame_count - k) J >= q0 + N.
+  const size_t frames_needed = (q0 + N + J - 1) / J;
+  const size_t whole_end = std::min(k1, frame_count + 1 > frames_needed
+                                            ? frame_count + 1 - frames_needed
+                                            : size_t{0});
+  bool any = false;
+  size_t k = k0;
+  for (; k + 2 <= whole_end; k += 2) {
+    V ax, ay, az, aw, bx, by, bz, bw;
+    Load4(d, frames + 4 * (J * k + q0), ax, ay, az, aw);
+    Load4(d, frames + 4 * (J * (k + 1) + q0), bx, by, bz, bw);
+    const M m0 = Pass(px, py, pz, pw, ax, ay, az, aw, lo, sum_bound);
+    const M m1 = Pass(ax, ay, az, aw, bx, by, bz, bw, lo, sum_bound);
+    if (HWY_UNLIKELY(!hn::AllFalse(d, hn::Or(m0, m1)))) {
+      Mark(d, m0, (k - k0) * J + q0, bits);
+      Mark(d, m1, (k + 1 - k0) * J + q0, bits);
+      any = true;
+    }
+    px = bx;
+    py = by;
+    pz = bz;
+    pw = bw;
+  }
+  for (; k < k1; ++k) {
+    V fx, fy, fz, fw;
+    LoadGroup(d, frames + 4 * (J * k + q0), (frame_count - k) * J - q0, fx, fy,
+              fz, fw);
+    const M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, lo, sum_bound);
+    if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
+      Mark(d, pass, (k - k0) * J + q0, bits);
+      any = true;
+    }
+    px = fx;
+    py = fy;
+    pz = fz;
+    pw = fw;
+  }
+  return any;
+}
+
 size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
                              const float* frames, size_t frame_count,
                              size_t joint_count, const float* lo,
@@ -185,33 +236,32 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
     for (size_t g = 0; g < G; ++g) {
       const size_t q0 = g * N;  // the group's first joint
       const V lo_g = hn::Load(d, lol + q0);
-      V px = hn::Zero(d), py = px, pz = px, pw = px;
+      V px, py, pz, pw;
       if (prev_frames == nullptr) {
-        // Frame k0's previous rotations: first_prev, or frame k0 - 1.
+        // Frame k0's previous rotations: first_prev, or frame k0 - 1; then
+        // each frame's the one before it, kept in registers.
         if (k0 == 0) {
           LoadGroup(d, first_prev + 4 * q0, J - q0, px, py, pz, pw);
         } else {
           LoadGroup(d, frames + 4 * (J * (k0 - 1) + q0),
                     (frame_count - k0 + 1) * J - q0, px, py, pz, pw);
         }
+        any |= GroupThroughFrames(d, frames, frame_count, J, q0, k0,
+                                  k0 + run_frames, px, py, pz, pw, lo_g,
+                                  sum_bound, bits);
+        continue;
       }
       for (size_t k = k0; k < k0 + run_frames; ++k) {
         // Quaternions that may be read from the group's first on.
         const size_t avail = (frame_count - k) * J - q0;
         V fx, fy, fz, fw;
         LoadGroup(d, frames + 4 * (J * k + q0), avail, fx, fy, fz, fw);
-        if (prev_frames != nullptr) {
-          LoadGroup(d, prev_frames + 4 * (J * k + q0), avail, px, py, pz, pw);
-        }
+        LoadGroup(d, prev_frames + 4 * (J * k + q0), avail, px, py, pz, pw);
         const M pass = Pass(px, py, pz, pw, fx, fy, fz, fw, lo_g, sum_bound);
         if (HWY_UNLIKELY(!hn::AllFalse(d, pass))) {
           Mark(d, pass, (k - k0) * J + q0, bits);
           any = true;
         }
-        px = fx;
-        py = fy;
-        pz = fz;
-        pw = fw;
       }
     }
     if (any) n = List(bits, words, k0 * J, out, n);

@@ -181,19 +181,22 @@ void TurnToward(const float* p32, const float* f32, const Turn& t, double s2,
 
 namespace {
 
-/// The OR of n bytes, 32 at a time (four independent words, which the
-/// compiler turns into vector ORs), then 8, then 1.
+/// The OR of n bytes: 32 at a time in a vector (GCC's vector extension,
+/// two SSE2 registers at least), then 8, then 1.
 uint8_t OrBytes(const uint8_t* p, size_t n) {
-  uint64_t a[4] = {0, 0, 0, 0}, w[4];
+  using U64x4 = uint64_t __attribute__((vector_size(32)));
+  U64x4 acc = {0, 0, 0, 0};
   size_t i = 0;
   for (; i + 32 <= n; i += 32) {
-    std::memcpy(w, p + i, 32);
-    for (int k = 0; k < 4; ++k) a[k] |= w[k];
+    U64x4 w;
+    std::memcpy(&w, p + i, 32);
+    acc |= w;
   }
-  uint64_t any = (a[0] | a[1]) | (a[2] | a[3]);
+  uint64_t any = (acc[0] | acc[1]) | (acc[2] | acc[3]);
   for (; i + 8 <= n; i += 8) {
-    std::memcpy(w, p + i, 8);
-    any |= w[0];
+    uint64_t w;
+    std::memcpy(&w, p + i, 8);
+    any |= w;
   }
   for (; i < n; ++i) any |= p[i];
   any |= any >> 32;
