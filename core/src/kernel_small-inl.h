@@ -1,7 +1,8 @@
 // The small-call path of the evaluation kernel, for every Highway target:
 // calls of at most kSmallQuats quaternions (a call per joint, as engines and
 // IK solvers make, or one frame of a few joints) in one vector of at most 4
-// lanes, through the same per-lane stages as the batch loops (kernel-inl.h).
+// lanes (AVX2: one quaternion in a full vector, EvaluateOne), through the
+// same per-lane stages as the batch loops (kernel-inl.h).
 //
 /// What a batch needs and one quaternion does not is left out: no stack
 /// buffers padded to a full vector, no prefetch, no block of vectors. A call
@@ -52,14 +53,11 @@ HWY_INLINE void Transpose4(D d, VecF<D> a, VecF<D> b, VecF<D> c, VecF<D> e,
 }
 #endif  // HWY_TARGET != HWY_SCALAR
 
-/// Where the results of one vector go, quaternions from `offset`: every
-/// lane, or (n < Lanes) the first n, the others dropped. The interface of
-/// ContiguousSink, on the caller's EvalOutput.
+/// Which outputs a call asks for (ContiguousSink's predicates), on the
+/// caller's EvalOutput.
 template <OutputMode kMode>
-struct SmallSink {
+struct SmallOutputs {
   const EvalOutput* outp;
-  size_t offset;
-  size_t n;
   bool swing_excess() const {
     return kMode == kAny && outp->swing_excess_deg != nullptr;
   }
@@ -70,10 +68,18 @@ struct SmallSink {
     if constexpr (kMode == kAny) return outp->clamped != nullptr;
     return kMode == kClampOnly;
   }
+};
+
+/// Where the results of one vector go, quaternions from `offset`: every
+/// lane, or (n < Lanes) the first n, the others dropped.
+template <OutputMode kMode>
+struct SmallSink : SmallOutputs<kMode> {
+  size_t offset;
+  size_t n;
   template <class D>
   HWY_INLINE void Status(D d, hn::Vec<hn::RebindToSigned<D>> bits) const {
     const hn::Rebind<uint8_t, D> du8;
-    uint8_t* const st = outp->status + offset;
+    uint8_t* const st = this->outp->status + offset;
 #if HWY_TARGET != HWY_SCALAR
     if (n < hn::Lanes(d)) {
       const hn::Repartition<uint32_t, decltype(du8)> du32;
@@ -89,15 +95,15 @@ struct SmallSink {
   }
   template <class D>
   HWY_INLINE void SwingExcess(D d, VecF<D> v) const {
-    Floats(d, v, outp->swing_excess_deg + offset);
+    Floats(d, v, this->outp->swing_excess_deg + offset);
   }
   template <class D>
   HWY_INLINE void TwistExcess(D d, VecF<D> v) const {
-    Floats(d, v, outp->twist_excess_deg + offset);
+    Floats(d, v, this->outp->twist_excess_deg + offset);
   }
   template <class D>
   HWY_INLINE void Clamped(D d, const Quat4<D>& q) const {
-    float* const c = outp->clamped + 4 * offset;
+    float* const c = this->outp->clamped + 4 * offset;
 #if HWY_TARGET != HWY_SCALAR
     if (n == 1) {
       // Lane 0 of the transposition: (x0, y0, z0, w0).
@@ -129,6 +135,52 @@ struct SmallSink {
   }
 };
 
+#if HWY_TARGET == HWY_AVX2
+/// Where the results of one quaternion in every lane go: lane 0's.
+template <OutputMode kMode>
+struct OneSink : SmallOutputs<kMode> {
+  template <class D>
+  HWY_INLINE void Status(D /*d*/, hn::Vec<hn::RebindToSigned<D>> bits) const {
+    this->outp->status[0] = static_cast<uint8_t>(hn::GetLane(bits));
+  }
+  template <class D>
+  HWY_INLINE void SwingExcess(D /*d*/, VecF<D> v) const {
+    this->outp->swing_excess_deg[0] = hn::GetLane(v);
+  }
+  template <class D>
+  HWY_INLINE void TwistExcess(D /*d*/, VecF<D> v) const {
+    this->outp->twist_excess_deg[0] = hn::GetLane(v);
+  }
+  template <class D>
+  HWY_INLINE void Clamped(D /*d*/, const Quat4<D>& q) const {
+    float* const c = this->outp->clamped;
+    c[0] = hn::GetLane(q.x), c[1] = hn::GetLane(q.y);
+    c[2] = hn::GetLane(q.z), c[3] = hn::GetLane(q.w);
+  }
+};
+
+/// AVX2: one quaternion of a one-joint set in every lane of a full vector
+/// (8 lanes), where PolygonSector reads a polygon's tables of up to 64 edges
+/// by permutation instead of gathers (slow on AVX2 machines, most on AMD's).
+/// Measured interleaved, one quaternion per call, by CPU time: poly8 0.86x
+/// the 4-lane path's time, poly64 (gathers either way) and the ellipse
+/// about 1x; on AVX-512 the 16-lane vectors cost 1.15x to 1.2x there, so it
+/// keeps 4 lanes.
+template <OutputMode kMode>
+HWY_INLINE uint32_t EvaluateOne(const CompiledData& cd,
+                                const float* HWY_RESTRICT in, Projection proj,
+                                const EvalOutput& out) {
+  using D = hn::ScalableTag<float>;
+  const D d;
+  const Params<D, true> p{0};
+  const Quat4<D> q{hn::Set(d, in[0]), hn::Set(d, in[1]), hn::Set(d, in[2]),
+                   hn::Set(d, in[3])};
+  const OneSink<kMode> sink{{&out}};
+  EvaluateBlock<1>(cd, &p, &q, proj, &sink);
+  return (out.status[0] & kStatusOutside) != 0;
+}
+#endif  // HWY_TARGET == HWY_AVX2
+
 /// `count` <= kSmallQuats consecutive quaternions, quaternion i of joint
 /// i mod J: one joint in every lane (kUniform, J = 1), or lane l of joint l
 /// (mod J). Returns the violating frames (J quaternions each).
@@ -145,6 +197,9 @@ HWY_NOINLINE uint32_t EvaluateSmall(const CompiledData& cd,
 #if HWY_TARGET != HWY_SCALAR
   static_assert(hn::MaxLanes(D()) == kSmallQuats);
   if (count == 1) {
+#if HWY_TARGET == HWY_AVX2
+    if constexpr (kUniform) return EvaluateOne<kMode>(cd, in, proj, out);
+#endif
     q = {hn::Set(d, in[0]), hn::Set(d, in[1]), hn::Set(d, in[2]),
          hn::Set(d, in[3])};
   } else if (count < kSmallQuats) {
@@ -154,13 +209,13 @@ HWY_NOINLINE uint32_t EvaluateSmall(const CompiledData& cd,
   } else {
     hn::LoadInterleaved4(d, in, q.x, q.y, q.z, q.w);
   }
-  const SmallSink<kMode> sink{&out, 0, count};
+  const SmallSink<kMode> sink{{&out}, 0, count};
   EvaluateBlock<1>(cd, &p, &q, proj, &sink);
 #else
   // One lane: one quaternion at a time.
   for (size_t i = 0; i < count; i += N) {
     hn::LoadInterleaved4(d, in + 4 * i, q.x, q.y, q.z, q.w);
-    const SmallSink<kMode> sink{&out, i, N};
+    const SmallSink<kMode> sink{{&out}, i, N};
     EvaluateBlock<1>(cd, &p, &q, proj, &sink);
     if constexpr (!kUniform) p.j0 = (p.j0 + 1) % static_cast<int32_t>(J);
   }
