@@ -1,23 +1,22 @@
 // The speed rule's float32 filter, compiled by Highway for every x86-64
 // target and dispatched at run time like the kernel.
 //
-/// A frame's joints are taken N at a time (N = Lanes), their components
-/// split from (x, y, z, w) order by a 4 x 4 transpose inside each 128-bit
-/// block (eight shuffles per N quaternions, half of a full deinterleave on
-/// AVX-512; it permutes the quaternions among the lanes, and their
-/// thresholds are permuted alike). The groups are taken one after the
-/// other, each through a run of frames, so that the previous frame's
-/// components stay in registers: per group and frame, four loads, the
-/// transpose, and eleven operations,
-///   a = |f - p|^2 (four differences, a multiply, three fused
-///   multiply-adds), candidate iff min(a, 4.009 - a) > lo,
+/// A frame's joints are taken N at a time (N = Lanes), a group of four
+/// vectors as they are in memory. The groups are taken one after the other,
+/// each through a run of frames, so that the previous frame's group stays in
+/// registers: per group and frame, four loads and
+///   a = |f - p|^2 (four differences, four squares, their sums within each
+///   quaternion's 128-bit block in six interleaves and three adds),
+///   candidate iff min(a, 4.009 - a) > lo,
 /// with lo = sin^2(theta_max / 2) less the norms' leeway (speed_rule.cc), so
 /// that no turn above theta_max is missed; the few that pass are decided in
 /// double precision. The sum of squared differences keeps its relative
 /// precision however small the turn (no cancellation, unlike 1 - <p, f>^2).
-/// That bound holds for norms near 1: a non-unit input (kStatusRenormalized)
-/// is the caller's to decide exactly, and a non-finite one (whose test is
-/// false) gets no verdict anyway. No division, square root or trigonometry.
+/// The sums leave the quaternions permuted among the lanes (QuatOf), and
+/// their thresholds are permuted alike. That bound holds for norms near 1: a
+/// non-unit input (kStatusRenormalized) is the caller's to decide exactly,
+/// and a non-finite one (whose test is false) gets no verdict anyway. No
+/// division, square root or trigonometry.
 #include <algorithm>
 #include <cstring>
 
@@ -40,36 +39,29 @@ using D = hn::ScalableTag<float>;
 using V = hn::Vec<D>;
 
 #if HWY_TARGET == HWY_SCALAR
-constexpr bool kBlocks = false;  // one lane: no 128-bit block to transpose
+constexpr bool kBlocks = false;  // one lane: no 128-bit block to sum in
 #else
 constexpr bool kBlocks = true;
 #endif
 
-/// The four components of the N quaternions at q (N = Lanes): with
-/// kBlocks, by a 4 x 4 transpose inside each 128-bit block (eight
-/// shuffles, where a full deinterleave takes sixteen on AVX-512), which
-/// leaves lane 4b + k holding quaternion k N/4 + b; else in order.
-HWY_INLINE void Load4(D d, const float* HWY_RESTRICT q, V& x, V& y, V& z,
-                      V& w) {
+/// The N quaternions at q as four vectors: with kBlocks, as they are in
+/// memory (vector k holding quaternions k N/4 .. k N/4 + N/4 - 1, one per
+/// 128-bit block, (x, y, z, w) in each: Pass sums their components within
+/// the blocks); else (one lane) their four components.
+HWY_INLINE void Load4(D d, const float* HWY_RESTRICT q, V& v0, V& v1, V& v2,
+                      V& v3) {
 #if HWY_TARGET != HWY_SCALAR
   const size_t N = hn::Lanes(d);
-  const V v0 = hn::LoadU(d, q), v1 = hn::LoadU(d, q + N);
-  const V v2 = hn::LoadU(d, q + 2 * N), v3 = hn::LoadU(d, q + 3 * N);
-  const hn::Repartition<double, D> dd;
-  const auto t0 = hn::BitCast(dd, hn::InterleaveLower(d, v0, v1));
-  const auto t1 = hn::BitCast(dd, hn::InterleaveLower(d, v2, v3));
-  const auto t2 = hn::BitCast(dd, hn::InterleaveUpper(d, v0, v1));
-  const auto t3 = hn::BitCast(dd, hn::InterleaveUpper(d, v2, v3));
-  x = hn::BitCast(d, hn::InterleaveLower(dd, t0, t1));
-  y = hn::BitCast(d, hn::InterleaveUpper(dd, t0, t1));
-  z = hn::BitCast(d, hn::InterleaveLower(dd, t2, t3));
-  w = hn::BitCast(d, hn::InterleaveUpper(dd, t2, t3));
+  v0 = hn::LoadU(d, q);
+  v1 = hn::LoadU(d, q + N);
+  v2 = hn::LoadU(d, q + 2 * N);
+  v3 = hn::LoadU(d, q + 3 * N);
 #else
-  hn::LoadInterleaved4(d, q, x, y, z, w);
+  hn::LoadInterleaved4(d, q, v0, v1, v2, v3);
 #endif
 }
 
-/// The quaternion (of N) that Load4 puts in lane `l`.
+/// The quaternion (of N) whose measure Pass puts in lane `l`.
 HWY_INLINE size_t QuatOf(size_t l, size_t N) {
   if constexpr (kBlocks) {
     return (l % 4) * (N / 4) + l / 4;
@@ -112,12 +104,29 @@ constexpr float kSumBound = 4.009f;
 /// differences (exact where p and f are close, Sterbenz), so it keeps its
 /// relative precision however small the turn, and the other side's bound
 /// kSumBound - a is exact where it is the smaller. 4.0 never passes.
-HWY_INLINE M Pass(V px, V py, V pz, V pw, V fx, V fy, V fz, V fw, V lo,
+HWY_INLINE M Pass(V p0, V p1, V p2, V p3, V f0, V f1, V f2, V f3, V lo,
                   V sum_bound) {
-  const V ex = hn::Sub(fx, px), ey = hn::Sub(fy, py);
-  const V ez = hn::Sub(fz, pz), ew = hn::Sub(fw, pw);
+  const V e0 = hn::Sub(f0, p0), e1 = hn::Sub(f1, p1);
+  const V e2 = hn::Sub(f2, p2), e3 = hn::Sub(f3, p3);
+#if HWY_TARGET != HWY_SCALAR
+  const D d;
+  // Each quaternion's four squares summed within its 128-bit block, four
+  // vectors into one in two rounds of interleaves (six shuffles where a
+  // transpose takes eight): x^2 + z^2 and y^2 + w^2 of vectors 0 and 2,
+  // 1 and 3, then their sums, which leaves lane 4b + k holding the
+  // measure of vector k's quaternion in block b (QuatOf).
+  const V s0 = hn::Mul(e0, e0), s1 = hn::Mul(e1, e1);
+  const V s2 = hn::Mul(e2, e2), s3 = hn::Mul(e3, e3);
+  const V h02 =
+      hn::Add(hn::InterleaveLower(d, s0, s2), hn::InterleaveUpper(d, s0, s2));
+  const V h13 =
+      hn::Add(hn::InterleaveLower(d, s1, s3), hn::InterleaveUpper(d, s1, s3));
+  const V a = hn::Add(hn::InterleaveLower(d, h02, h13),
+                      hn::InterleaveUpper(d, h02, h13));
+#else
   const V a = hn::MulAdd(
-      ew, ew, hn::MulAdd(ez, ez, hn::MulAdd(ey, ey, hn::Mul(ex, ex))));
+      e3, e3, hn::MulAdd(e2, e2, hn::MulAdd(e1, e1, hn::Mul(e0, e0))));
+#endif
   return hn::Gt(hn::Min(a, hn::Sub(sum_bound, a)), lo);
 }
 
@@ -156,10 +165,10 @@ HWY_INLINE size_t List(const uint64_t* bits, size_t words, size_t base,
 
 /// One group (joints q0 .. q0 + N - 1) through frames k0 .. k1 - 1 of
 /// `frames` (frame_count frames of J joints), each frame against the one
-/// before, the first against p (transposed): marks the candidates in `bits`
-/// (bit (k - k0) J + q0 + i) and returns whether there was any. Two frames
-/// at a time where whole groups may be read (no register copies, one test
-/// for both), then one at a time.
+/// before, the first against p (as Load4 gives it): marks the candidates in
+/// `bits` (bit (k - k0) J + q0 + i) and returns whether there was any. Two
+/// frames at a time where whole groups may be read (no register copies, one
+/// test for both), then one at a time.
 HWY_INLINE bool GroupThroughFrames(D d, const float* frames, size_t frame_count,
                                    size_t J, size_t q0, size_t k0, size_t k1,
                                    V px, V py, V pz, V pw, V lo, V sum_bound,
@@ -213,8 +222,8 @@ size_t SpeedCandidatesKernel(const float* first_prev, const float* prev_frames,
   const size_t N = hn::Lanes(d);
   const size_t J = joint_count;
   // A frame is G groups of N quaternions (the last one partial), each
-  // transposed on its own, so that a frame's groups and the previous
-  // frame's line up.
+  // measured on its own, so that a frame's groups and the previous frame's
+  // line up.
   const size_t G = (J + N - 1) / N;
   constexpr size_t kSlots = kMaxJointsPerSet + HWY_LANES(float);
   HWY_ALIGN float lol[kSlots];  // thresholds in lane order, 4: no joint

@@ -22,7 +22,7 @@
 /// sin^2(theta / 2) on both sides, and the sum of squared differences keeps
 /// its precision for small turns too; its threshold allows for the norms
 /// (within 1e-3 of unit) and its rounding. It takes a batch's joints a SIMD
-/// group at a time through the frames, each frame's transposed joints kept
+/// group at a time through the frames, each frame's group of joints kept
 /// in registers for the next; sin^2(theta_max / 2) per joint is computed
 /// once per distinct frame gap and set, not per quaternion. The few joints
 /// that pass (and any input not within 1e-3 of unit length) are decided in
