@@ -33,8 +33,9 @@ Q Mul(const Q& a, const Q& b) {
           a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
 }
 Q Unit(const WireQuat& q) {
-  const double n = std::sqrt(double(q.x) * q.x + double(q.y) * q.y +
-                             double(q.z) * q.z + double(q.w) * q.w);
+  const double n = std::sqrt(
+      static_cast<double>(q.x) * q.x + static_cast<double>(q.y) * q.y +
+      static_cast<double>(q.z) * q.z + static_cast<double>(q.w) * q.w);
   return {q.x / n, q.y / n, q.z / n, q.w / n};
 }
 Q Conj(const Q& q) { return {-q.x, -q.y, -q.z, q.w}; }
@@ -124,11 +125,11 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   // A dummy polygon at offset 0 keeps every gathered index in range for the
   // lanes of joints without a polygon.
   auto add_edge = [&](const V3& n, double ex, double ey) {
-    cd->edges.nx.push_back(float(n.x));
-    cd->edges.ny.push_back(float(n.y));
-    cd->edges.nz.push_back(float(n.z));
-    cd->edges.ex.push_back(float(ex));
-    cd->edges.ey.push_back(float(ey));
+    cd->edges.nx.push_back(static_cast<float>(n.x));
+    cd->edges.ny.push_back(static_cast<float>(n.y));
+    cd->edges.nz.push_back(static_cast<float>(n.z));
+    cd->edges.ex.push_back(static_cast<float>(ex));
+    cd->edges.ey.push_back(static_cast<float>(ey));
   };
   for (int k = 0; k <= max_walk; ++k) add_edge({0, 0, 1}, 1.0, 0.0);
   cd->bins.push_back(0);
@@ -187,10 +188,10 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       cd->any_ellipse = true;
       const double a = el->half_angle_x_deg * kDegToRad;
       const double b = el->half_angle_y_deg * kDegToRad;
-      inv_a2 = float(1.0 / (a * a));
-      inv_b2 = float(1.0 / (b * b));
-      cd->ellipse_a[j] = float(a);
-      cd->ellipse_b[j] = float(b);
+      inv_a2 = static_cast<float>(1.0 / (a * a));
+      inv_b2 = static_cast<float>(1.0 / (b * b));
+      cd->ellipse_a[j] = static_cast<float>(a);
+      cd->ellipse_b[j] = static_cast<float>(b);
     }
     t.swing_kind.push_back(kind);
     t.inv_a2.push_back(inv_a2), t.inv_b2.push_back(inv_b2);
@@ -206,19 +207,19 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       // [-180, 180] admits t = 180 (cos(pi/2) rounds to 6e-17, not 0).
       const bool lo_end = js.twist->min_deg <= -180.0,
                  hi_end = js.twist->max_deg >= 180.0;
-      t.min_z.push_back(lo_end ? -1.0f : float(std::sin(lo / 2)));
-      t.min_w.push_back(lo_end ? 0.0f : float(std::cos(lo / 2)));
-      t.max_z.push_back(hi_end ? 1.0f : float(std::sin(hi / 2)));
-      t.max_w.push_back(hi_end ? 0.0f : float(std::cos(hi / 2)));
-      t.min_c.push_back(float(std::cos(lo))),
-          t.min_s.push_back(float(std::sin(lo)));
-      t.max_c.push_back(float(std::cos(hi))),
-          t.max_s.push_back(float(std::sin(hi)));
+      t.min_z.push_back(lo_end ? -1.0f : static_cast<float>(std::sin(lo / 2)));
+      t.min_w.push_back(lo_end ? 0.0f : static_cast<float>(std::cos(lo / 2)));
+      t.max_z.push_back(hi_end ? 1.0f : static_cast<float>(std::sin(hi / 2)));
+      t.max_w.push_back(hi_end ? 0.0f : static_cast<float>(std::cos(hi / 2)));
+      t.min_c.push_back(static_cast<float>(std::cos(lo))),
+          t.min_s.push_back(static_cast<float>(std::sin(lo)));
+      t.max_c.push_back(static_cast<float>(std::cos(hi))),
+          t.max_s.push_back(static_cast<float>(std::sin(hi)));
       const double bias = std::min(kClampBiasRad, (hi - lo) / 4);
-      t.clamp_min_z.push_back(float(std::sin((lo + bias) / 2)));
-      t.clamp_min_w.push_back(float(std::cos((lo + bias) / 2)));
-      t.clamp_max_z.push_back(float(std::sin((hi - bias) / 2)));
-      t.clamp_max_w.push_back(float(std::cos((hi - bias) / 2)));
+      t.clamp_min_z.push_back(static_cast<float>(std::sin((lo + bias) / 2)));
+      t.clamp_min_w.push_back(static_cast<float>(std::cos((lo + bias) / 2)));
+      t.clamp_max_z.push_back(static_cast<float>(std::sin((hi - bias) / 2)));
+      t.clamp_max_w.push_back(static_cast<float>(std::cos((hi - bias) / 2)));
       // The middle of the excluded arc (max, min + 360); a plain clamp of it
       // goes to max when it lies above max.
       double mid = (js.twist->max_deg + js.twist->min_deg + 360.0) / 2.0;

@@ -27,8 +27,9 @@ CompiledLimitSet::Compile(const LimitSetSpec& spec) {
   if (absl::Status s = internal::ValidateSet(spec); !s.ok()) return s;
   std::shared_ptr<CompiledLimitSet> set(new CompiledLimitSet());
   set->name_ = spec.name;
-  for (const JointLimitSpec& j : spec.joints)
+  for (const JointLimitSpec& j : spec.joints) {
     set->joint_names_.push_back(j.joint);
+  }
   set->spec_ = spec;
   set->data_ = internal::BuildTables(spec);
   for (const JointLimitSpec& j : spec.joints) {
@@ -67,8 +68,9 @@ ABSL_ATTRIBUTE_NOINLINE uint32_t EvaluateBatch(const internal::CompiledData& cd,
   }
   uint32_t violating = 0;
   if (J == 1) {
-    for (size_t f = 0; f < count; ++f)
+    for (size_t f = 0; f < count; ++f) {
       violating += (out.status[f] & kStatusOutside) != 0;
+    }
     return violating;
   }
   // A frame violates when any of its J status bytes has an outside bit: with

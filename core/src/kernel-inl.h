@@ -126,8 +126,9 @@ template <int kSteps = kNewtonSteps, class D>
 HWY_INLINE VecF<D> RSqrt(D d, VecF<D> x) {
   VecF<D> y = hn::ApproximateReciprocalSqrt(x);
   const VecF<D> hx = hn::Mul(hn::Set(d, 0.5f), x);
-  for (int k = 0; k < kSteps; ++k)
+  for (int k = 0; k < kSteps; ++k) {
     y = hn::Mul(y, hn::NegMulAdd(hx, hn::Mul(y, y), hn::Set(d, 1.5f)));
+  }
   return y;
 }
 
@@ -142,8 +143,9 @@ HWY_INLINE VecF<D> RSqrtPrecise(D d, VecF<D> x) {
 template <class D>
 HWY_INLINE VecF<D> Recip(D d, VecF<D> x) {
   VecF<D> y = hn::ApproximateReciprocal(x);
-  for (int k = 0; k < kNewtonSteps; ++k)
+  for (int k = 0; k < kNewtonSteps; ++k) {
     y = hn::Mul(y, hn::NegMulAdd(x, y, hn::Set(d, 2.0f)));
+  }
   return y;
 }
 
@@ -323,8 +325,9 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
     if (count <= kMaxTableVectors * hn::Lanes(d)) nbins = count / hn::Lanes(d);
 #endif
     const size_t span = static_cast<size_t>(jt.edge_span[p.j0]);
-    if (span <= kMaxTableVectors * hn::Lanes(d))
+    if (span <= kMaxTableVectors * hn::Lanes(d)) {
       ntab = (span + hn::Lanes(d) - 1) / hn::Lanes(d);
+    }
   }
   hn::Vec<hn::RebindToSigned<D>> e;
   if (nbins != 0) {
@@ -877,8 +880,9 @@ HWY_INLINE void EvaluateBlock(const CompiledData& cd,
 #pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b) StageInput(cd, p[b], q[b], st[b]);
 #pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b)
+  for (size_t b = 0; b < kB; ++b) {
     StageSwing(cd, p[b], proj, need_boundary, need_excess, st[b]);
+  }
 #pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b) StageOutput(cd, p[b], st[b], out[b]);
 }

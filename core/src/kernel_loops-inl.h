@@ -60,8 +60,9 @@ HWY_INLINE void EvaluatePadded(const CompiledData& cd,
   HWY_ALIGN uint8_t stbuf[kMaxLanes];
   // Copies of one quaternion (16 bytes) each, not memcpy calls of a
   // variable length: a call of one quaternion pays for its own copies only.
-  for (size_t l = 0; l < count; ++l)
+  for (size_t l = 0; l < count; ++l) {
     std::memcpy(qbuf + 4 * l, in + 4 * l, 4 * sizeof(float));
+  }
   for (size_t l = count; l < hn::Lanes(d); ++l) {
     qbuf[4 * l] = qbuf[4 * l + 1] = qbuf[4 * l + 2] = 0.0f;
     qbuf[4 * l + 3] = 1.0f;
@@ -78,8 +79,9 @@ HWY_INLINE void EvaluatePadded(const CompiledData& cd,
     for (size_t l = 0; l < count; ++l) out.twist_excess[l] = tbuf[l];
   }
   if (kMode != kCheckOnly && out.clamped) {
-    for (size_t l = 0; l < count; ++l)
+    for (size_t l = 0; l < count; ++l) {
       std::memcpy(out.clamped + 4 * l, cbuf + 4 * l, 4 * sizeof(float));
+    }
   }
 }
 
@@ -121,13 +123,15 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
       const float* src = in + 4 * ((f0 + l) * J + j0);
       for (size_t k = 0; k < 16 * nj; k += 64) {
         __builtin_prefetch(reinterpret_cast<const char*>(src + ahead) + k);
-        if (clamped != nullptr)
+        if (clamped != nullptr) {
           __builtin_prefetch(
               reinterpret_cast<char*>(clamped + (src - in) + ahead) + k, 1);
+        }
       }
 #pragma GCC unroll 8
-      for (size_t j = 0; j < nj; ++j)
+      for (size_t j = 0; j < nj; ++j) {
         std::memcpy(qbuf + 4 * (j * N + l), src + 4 * j, 16);
+      }
     }
     const auto load = [&](size_t j, Params<D, true>& p, Quat4<D>& q,
                           Sink& sink) {
@@ -156,16 +160,19 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
       for (size_t k = 0; k < nj; ++k) status[o + k] = stbuf[k * N + l];
       if (clamped != nullptr) {
 #pragma GCC unroll 8
-        for (size_t k = 0; k < nj; ++k)
+        for (size_t k = 0; k < nj; ++k) {
           std::memcpy(clamped + 4 * (o + k), cbuf + 4 * (k * N + l), 16);
+        }
       }
       if (kMode == kAny && out.swing_excess) {
-        for (size_t k = 0; k < nj; ++k)
+        for (size_t k = 0; k < nj; ++k) {
           out.swing_excess[o + k] = sbuf[k * N + l];
+        }
       }
       if (kMode == kAny && out.twist_excess) {
-        for (size_t k = 0; k < nj; ++k)
+        for (size_t k = 0; k < nj; ++k) {
           out.twist_excess[o + k] = tbuf[k * N + l];
+        }
       }
     }
   }
@@ -236,8 +243,9 @@ void EvaluateMode(const CompiledData& cd, const float* in, size_t count,
   const size_t frames = count / J;
   size_t f = 0;
   if (N > 1) {
-    for (; f + N <= frames; f += N)
+    for (; f + N <= frames; f += N) {
       EvaluateJointMajor<kMode>(cd, in, f, proj, out);
+    }
   }
   if (f < frames) {
     const KernelOutputs rest{

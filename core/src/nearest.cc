@@ -96,7 +96,8 @@ void NearestAllowedDirection(const CompiledData& cd, int32_t j,
     default:
       return;
   }
-  c[0] = float(best.x), c[1] = float(best.y), c[2] = float(best.z);
+  c[0] = static_cast<float>(best.x), c[1] = static_cast<float>(best.y),
+  c[2] = static_cast<float>(best.z);
 }
 
 }  // namespace jointlimits::internal

@@ -1,6 +1,7 @@
 #include "validate.h"
 
 #include <cmath>
+#include <cstdint>
 #include <set>
 #include <string>
 
@@ -94,7 +95,7 @@ absl::Status CheckPolygon(const std::string& joint, const SwingPolygon& p) {
     }
     total += gap;
   }
-  const long turns = std::lround(total / 360.0);
+  const int64_t turns = std::lround(total / 360.0);
   if (turns != 1) {
     return JointError(joint,
                       absl::StrCat("polygon: vertices wind ", turns,

@@ -137,8 +137,9 @@ Result Evaluate(const JointLimitSpec& limit,
     swing = SwingFromPolar(PolarDeg(b), std::atan2(b.y, b.x) * kDegPerRad);
   }
   Quat twist = st.twist;
-  if (twist_out)
+  if (twist_out) {
     twist = TwistFromDeg(ClampTwistDeg(*limit.twist, st.twist_deg));
+  }
 
   Quat out = Normalized(JointRotation(limit, Multiply(swing, twist)));
   if (Dot(out, qn) < 0.0) out = Negated(out);  // the input's hemisphere
