@@ -136,7 +136,7 @@ absl::StatusOr<TokenSet> ParseTokenFile(absl::string_view text) {
     if (!IsValidTokenName(fields[0])) {
       return bad("the name must match [A-Za-z0-9_.@-]{1,64}");
     }
-    entry.name = std::string(fields[0]);
+    entry.name = std::string{fields[0]};
     if (fields[1] == "read") {
       entry.scope = Scope::kRead;
     } else if (fields[1] == "admin") {

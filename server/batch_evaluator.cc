@@ -169,7 +169,7 @@ void SetBatchError(uint64_t seq, const absl::Status& status,
   result->set_seq(seq);
   v1::BatchError* error = result->mutable_error();
   error->set_code(static_cast<int32_t>(status.code()));
-  error->set_message(std::string(status.message()));
+  error->set_message(std::string{status.message()});
 }
 
 }  // namespace jointlimits::server

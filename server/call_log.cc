@@ -19,7 +19,7 @@ std::string Printable(absl::string_view text) { return LogText(text); }
 grpc::Status ToGrpcStatus(const absl::Status& status) {
   if (status.ok()) return grpc::Status::OK;
   return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
-                      std::string(status.message()));
+                      std::string{status.message()});
 }
 
 void LogCall(absl::string_view peer, absl::string_view method,

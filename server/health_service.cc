@@ -13,7 +13,8 @@ using ::grpc::health::v1::HealthCheckResponse;
 /// last one written, one write at a time; owns itself until OnDone.
 class HealthWatch final : public grpc::ServerWriteReactor<HealthCheckResponse> {
  public:
-  static void Start(HealthState* state, std::shared_ptr<HealthWatch> watch) {
+  static void Start(HealthState* state,
+                    const std::shared_ptr<HealthWatch>& watch) {
     watch->self_ = watch;
     if (!state->AddWatch(watch)) {
       // Shut down already: the final status, then the end.

@@ -73,13 +73,14 @@ grpc::ServerUnaryReactor* LimitSetsService::PutLimitSet(
     if (metrics_ != nullptr) {
       metrics_->RecordWrite("put", static_cast<int>(stored.status().code()));
     }
+    const absl::Status status = stored.status();
     if (stored.ok()) {
       *response = *std::move(stored);
       LogWrite(*context, kPutLimitSetMethod, response->name(),
                response->version(), who);
     }
     Finish(context, reactor, kPutLimitSetMethod, request->limit_set().name(),
-           stored.status());
+           status);
   });
   return reactor;
 }

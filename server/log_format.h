@@ -29,8 +29,9 @@ inline std::string LogText(absl::string_view text, size_t max_bytes = 512) {
     size_t end = 0;  // the end of the last whole escape sequence that fits
     for (size_t i = 0; i < out.size();) {
       size_t len = 1;
-      if (out[i] == '\\')
+      if (out[i] == '\\') {
         len = (i + 1 < out.size() && out[i + 1] == 'x') ? 4 : 2;
+      }
       if (i + len > max_bytes) break;
       i += len;
       end = i;

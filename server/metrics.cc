@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <filesystem>
@@ -98,7 +99,7 @@ class LiveCollectable final : public prometheus::Collectable {
         "Total user and system CPU time spent in seconds.",
         prometheus::MetricType::Counter,
         seconds(usage.ru_utime) + seconds(usage.ru_stime));
-    long pages_total = 0, pages_resident = 0;
+    int64_t pages_total = 0, pages_resident = 0;
     {
       std::ifstream statm("/proc/self/statm");
       statm >> pages_total >> pages_resident;
@@ -159,11 +160,11 @@ class LiveCollectable final : public prometheus::Collectable {
     // Field 3 (state) is the first after the command; 22 is starttime.
     for (int i = 3; i < 22 && (fields >> field); ++i) {
     }
-    unsigned long long start_ticks = 0;
+    uint64_t start_ticks = 0;
     if (!(fields >> start_ticks)) return 0;
     std::ifstream proc_stat("/proc/stat");
     std::string key;
-    unsigned long long boot = 0;
+    uint64_t boot = 0;
     while (proc_stat >> key) {
       if (key == "btime") {
         proc_stat >> boot;
@@ -415,7 +416,7 @@ void Metrics::RecordBatchError(const LimitSetEntry* entry, int code) {
 
 void Metrics::RecordWrite(absl::string_view op, int code) {
   writes_
-      .Add({{"op", std::string(op)},
+      .Add({{"op", std::string{op}},
             {"result", code == 0 ? "ok" : GrpcCodeName(code)}})
       .Increment();
 }

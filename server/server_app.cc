@@ -89,7 +89,7 @@ void ConfigureLogging(absl::string_view level) {
   auto logger = std::make_shared<spdlog::logger>(
       "jointlimits-server", std::make_shared<spdlog::sinks::stderr_sink_mt>());
   logger->set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %L %v");
-  logger->set_level(spdlog::level::from_str(std::string(level)));
+  logger->set_level(spdlog::level::from_str(std::string{level}));
   logger->flush_on(spdlog::level::trace);
   spdlog::set_default_logger(std::move(logger));
 }
@@ -100,8 +100,9 @@ int RunServer(const ServerFlags& flags) {
   // first), so that a cap's effect can be read off it.
   SetSimdCap("best").IgnoreError();
   std::vector<std::string> available;
-  for (int64_t t : AvailableSimdTargets())
+  for (int64_t t : AvailableSimdTargets()) {
     available.push_back(SimdTargetName(t));
+  }
   if (absl::Status s = SetSimdCap(flags.simd); !s.ok()) {
     spdlog::critical("--simd: {}", s.message());
     return 2;

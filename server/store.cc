@@ -76,7 +76,7 @@ absl::StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& dir) {
     return absl::FailedPreconditionError(absl::StrCat(
         "cannot open data directory ", dir, ": ", ErrnoText(errno)));
   }
-  int lock_fd = ::openat(dir_fd, std::string(kLockFile).c_str(),
+  int lock_fd = ::openat(dir_fd, std::string{kLockFile}.c_str(),
                          O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (lock_fd < 0) {
     int err = errno;
@@ -174,8 +174,9 @@ absl::Status Store::Write(const v1::LimitSet& set) {
 }
 
 absl::Status Store::Remove(absl::string_view name) {
-  if (!wire::IsValidLimitSetName(name))
+  if (!wire::IsValidLimitSetName(name)) {
     return wire::CheckLimitSetName(name, "name");
+  }
   const std::string file_name = absl::StrCat(name, kJsonSuffix);
   if (::unlinkat(dir_fd_, file_name.c_str(), 0) != 0 && errno != ENOENT) {
     return absl::InternalError(absl::StrCat("store: removing ", PathFor(name),
@@ -190,11 +191,11 @@ absl::Status Store::Remove(absl::string_view name) {
 }
 
 bool Store::WasSeeded() const {
-  return ::faccessat(dir_fd_, std::string(kSeededMarker).c_str(), F_OK, 0) == 0;
+  return ::faccessat(dir_fd_, std::string{kSeededMarker}.c_str(), F_OK, 0) == 0;
 }
 
 absl::Status Store::MarkSeeded() {
-  return WriteFileAtomically(std::string(kSeededMarker), "seeded\n");
+  return WriteFileAtomically(std::string{kSeededMarker}, "seeded\n");
 }
 
 }  // namespace jointlimits::server

@@ -24,7 +24,7 @@ namespace {
 
 /// The newest OpenSSL error as text (and clears the queue).
 std::string OpenSslError() {
-  unsigned long err = ERR_get_error();
+  const auto err = ERR_get_error();  // OpenSSL's unsigned long
   ERR_clear_error();
   if (err == 0) return "no PEM data found";
   char buf[256];
