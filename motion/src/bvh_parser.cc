@@ -118,7 +118,7 @@ class Parser {
       : text_(text), source_(source), limits_(limits) {}
 
   absl::StatusOr<BvhClip> Run() {
-    clip_.source = std::string(source_);
+    clip_.source = std::string{source_};
     Token t = Next();
     if (t.text != "HIERARCHY") {
       return Error(t.line,
@@ -225,7 +225,7 @@ class Parser {
                                      " joints (the joint limit)"));
     }
     auto [it, inserted] =
-        names_.try_emplace(std::string(name.text), keyword_line);
+        names_.try_emplace(std::string{name.text}, keyword_line);
     if (!inserted) {
       return Error(keyword_line,
                    absl::StrCat("duplicate joint name ", Quoted(name.text),
@@ -234,7 +234,7 @@ class Parser {
     const int index = static_cast<int>(clip_.joints.size());
     {
       BvhJoint joint;
-      joint.name = std::string(name.text);
+      joint.name = std::string{name.text};
       joint.parent = parent;
       joint.line = keyword_line;
       clip_.joints.push_back(std::move(joint));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -64,12 +65,12 @@ std::string FormatBvhCheckSummary(const PoseTable& table,
     if (gone.contains(joints[j])) continue;
     size_t outside = 0;
     float swing = 0.0f, twist = 0.0f;
-    long first = -1;
+    int64_t first = -1;
     for (size_t f = 0; f < table.frames.size(); ++f) {
       const size_t i = f * jc + j;
       if (results.status[i] & (kStatusOutside | kStatusInvalidInput)) {
         ++outside;
-        if (first < 0) first = static_cast<long>(f);
+        if (first < 0) first = static_cast<int64_t>(f);
       }
       swing = std::max(swing, results.swing_excess_deg[i]);
       twist = std::max(twist, results.twist_excess_deg[i]);
@@ -80,12 +81,12 @@ std::string FormatBvhCheckSummary(const PoseTable& table,
     if (speed) {
       size_t fast = 0;
       float excess = 0.0f;
-      long first_fast = -1;
+      int64_t first_fast = -1;
       for (size_t f = 0; f < table.frames.size(); ++f) {
         const size_t i = f * jc + j;
         if (results.status[i] & kStatusTooFast) {
           ++fast;
-          if (first_fast < 0) first_fast = static_cast<long>(f);
+          if (first_fast < 0) first_fast = static_cast<int64_t>(f);
         }
         excess = std::max(excess, results.speed_excess_deg_s[i]);
       }

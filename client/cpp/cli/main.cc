@@ -95,7 +95,7 @@ Failure RpcFailure(const absl::Status& status, const GlobalFlags& g) {
 }
 
 Failure InputFailure(const absl::Status& status) {
-  return Failure{kExitInput, std::string(status.message())};
+  return Failure{kExitInput, std::string{status.message()}};
 }
 
 // Connect contacts no server (the channel connects on the first call), so
@@ -106,7 +106,7 @@ Failure ConnectFailure(const absl::Status& status, const GlobalFlags& g) {
   int code = kExitInput;
   if (g.addr.empty()) code = kExitUsage;
   if (status.code() == absl::StatusCode::kInternal) code = kExitInternal;
-  return Failure{code, std::string(status.message())};
+  return Failure{code, std::string{status.message()}};
 }
 
 absl::StatusOr<std::unique_ptr<Client>> Connect(const GlobalFlags& g) {
@@ -154,7 +154,7 @@ int RunGet(const GlobalFlags& g, const std::string& name,
     return kExitOk;
   }
   absl::Status written = WriteTextFile(out, json);
-  if (!written.ok()) return Fail({kExitOutput, std::string(written.message())});
+  if (!written.ok()) return Fail({kExitOutput, std::string{written.message()}});
   return kExitOk;
 }
 
@@ -448,7 +448,7 @@ int RunEvaluate(const GlobalFlags& g, const EvalFlags& e, bool clamp) {
     absl::Status written =
         WriteTextFile(e.out, FormatResultCsv(table, ev.results));
     if (!written.ok()) {
-      return Fail({kExitOutput, std::string(written.message())});
+      return Fail({kExitOutput, std::string{written.message()}});
     }
   }
 

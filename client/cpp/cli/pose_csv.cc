@@ -136,8 +136,9 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
   PoseTable table;
   table.joint_count = joints.size();
   std::unordered_map<std::string, size_t> joint_by_name;
-  for (size_t j = 0; j < joints.size(); ++j)
+  for (size_t j = 0; j < joints.size(); ++j) {
     joint_by_name.emplace(joints[j], j);
+  }
   std::unordered_map<std::string, size_t> frame_by_label;
   // Which (frame, joint) pairs were seen, and on which line.
   std::vector<int> seen;  // frames x joints, 0: not seen
@@ -165,8 +166,9 @@ absl::StatusOr<PoseTable> ParsePoseCsv(absl::string_view text,
       continue;
     }
     auto fields = SplitCsvLine(line);
-    if (!fields.ok())
-      return error(line_no, std::string(fields.status().message()));
+    if (!fields.ok()) {
+      return error(line_no, std::string{fields.status().message()});
+    }
 
     if (first_content_line) {
       first_content_line = false;
