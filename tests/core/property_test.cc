@@ -343,11 +343,13 @@ TEST_P(PropertyTest, NearestMovesTheSwingNoFartherThanRadial) {
         RunBatch(*c.set, c.in, c.frames, Projection::kNearest);
     for (size_t e = 0; e < radial.status.size(); ++e) {
       const JointLimitSpec& j = c.spec.joints[e % joints];
-      if (!(radial.status[e] & nearest.status[e] & kStatusSwingOutside))
+      if (!(radial.status[e] & nearest.status[e] & kStatusSwingOutside)) {
         continue;
+      }
       if (NearHalfTurn(j, c.For(Projection::kRadial)[e]) ||
-          NearHalfTurn(j, c.For(Projection::kNearest)[e]))
+          NearHalfTurn(j, c.For(Projection::kNearest)[e])) {
         continue;
+      }
       const ref::Vec3 a = SwingDirection(j, &c.in[4 * e]);
       const double d_radial =
           ref::AngleBetweenDeg(a, SwingDirection(j, &radial.clamped[4 * e]));

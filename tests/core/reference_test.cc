@@ -381,8 +381,9 @@ TEST(ReferenceBoundary, PolygonNearestBeatsEveryArcSample) {
       const Vec3 b = NearestBoundaryPoint(p, d);
       const double got = AngleBetweenDeg(d, b);
       double brute = 1e9;
-      for (const Vec3& s : samples)
+      for (const Vec3& s : samples) {
         brute = std::min(brute, AngleBetweenDeg(d, s));
+      }
       EXPECT_LE(got, brute + 1e-9);
       EXPECT_NEAR(got, brute, 0.1);
       EXPECT_NEAR(DistanceToBoundaryDeg(p, d), got, 1e-12);

@@ -116,7 +116,8 @@ LimitSetSpec FreeSet(size_t joints, double max_speed) {
 
 std::vector<int64_t> Times(size_t frames, int64_t start, int64_t step) {
   std::vector<int64_t> t(frames);
-  for (size_t f = 0; f < frames; ++f) t[f] = start + step * int64_t(f);
+  for (size_t f = 0; f < frames; ++f)
+    t[f] = start + step * static_cast<int64_t>(f);
   return t;
 }
 
@@ -288,7 +289,7 @@ TEST_P(SpeedTest, MatchesTheDefinitionOnRandomMotion) {
       const double r = u(rng);
       now += r < 0.05  ? 300000
              : r < 0.5 ? 16667
-                       : 16666 + int64_t(u(rng) * 9000);
+                       : 16666 + static_cast<int64_t>(u(rng) * 9000);
       t[f] = now;
     }
     std::vector<float> in(4 * joints * F);

@@ -24,7 +24,6 @@ using testing::ReadFile;
 using testing::RunCli;
 using testing::SourceDir;
 using testing::TempDir;
-using testing::TestServer;
 using testing::WriteFile;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -61,8 +60,9 @@ std::vector<Row> ParseCsv(const std::string& text) {
     std::vector<std::string> cells = absl::StrSplit(lines[i], ',');
     EXPECT_EQ(cells.size(), header.size()) << lines[i];
     Row row;
-    for (size_t c = 0; c < header.size() && c < cells.size(); ++c)
+    for (size_t c = 0; c < header.size() && c < cells.size(); ++c) {
       row.cells[header[c]] = cells[c];
+    }
     rows.push_back(row);
   }
   return rows;

@@ -315,8 +315,9 @@ TEST(ClientSeedTest, SeededServerServesTheExamples) {
   // Identity for every joint is inside every limit of the examples' joints
   // whose twist range holds 0 and whose swing holds +z (all of them).
   std::vector<float> identity;
-  for (int j = 0; j < got->joints_size(); ++j)
+  for (int j = 0; j < got->joints_size(); ++j) {
     identity.insert(identity.end(), {0, 0, 0, 1});
+  }
   auto r = (*client)->Evaluate("human_skeleton", 1, identity);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->violating_frames(), 0u);

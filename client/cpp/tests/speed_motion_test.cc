@@ -187,8 +187,8 @@ TEST_F(SpeedMotionTest, HeldOutClipsRaiseFewFalseAlarms) {
         100.0 * clip_alarms / ((h.clip.frame_count - 1) * J), clip_frames,
         100.0 * clip_frames / (h.clip.frame_count - 1));
   }
-  const double joint_rate = double(alarms) / verdicts;
-  const double frame_rate = double(alarm_frames) / frames;
+  const double joint_rate = static_cast<double>(alarms) / verdicts;
+  const double frame_rate = static_cast<double>(alarm_frames) / frames;
   std::printf(
       "speed false alarms, all six clips: %zu of %zu joint-frames (%.3f %%), "
       "%zu of %zu frames with one (%.2f %%)\n",
@@ -325,7 +325,7 @@ TEST(SpeedCliTest, FitSpeedAndCheckBvhReportSpeedPerJoint) {
   ASSERT_NE(at, std::string::npos) << local.out;
   // About half of the 360 frame pairs of each joint are above the median.
   const size_t from = local.out.rfind(", ", at) + 2;
-  const long fast = std::stol(local.out.substr(from, at - from));
+  const int64_t fast = std::stol(local.out.substr(from, at - from));
   EXPECT_GT(fast, 200) << local.out;
   EXPECT_LT(fast, 500) << local.out;
 

@@ -232,7 +232,7 @@ TEST_F(StreamTest, CallbackErrorStopsTheStream) {
   int calls = 0;
   absl::Status status = client_->EvaluateStream(
       batches,
-      [&](v1::FrameResult) {
+      [&](const v1::FrameResult&) {
         ++calls;
         return calls == 5 ? absl::AbortedError("enough") : absl::OkStatus();
       },
@@ -254,8 +254,9 @@ TEST_F(StreamTest, MisuseIsReported) {
   auto dropped = client_->OpenStream({.window = 4});
   ASSERT_TRUE(dropped.ok());
   auto rotations = RandomRotations(2, 1);
-  for (int i = 0; i < 4; ++i)
+  for (int i = 0; i < 4; ++i) {
     ASSERT_TRUE((*dropped)->Send(MakeBatch("two", 1, rotations)).ok());
+  }
   dropped->reset();
 }
 

@@ -45,8 +45,10 @@ int WaitFor(pid_t pid, std::chrono::milliseconds timeout) {
 pid_t Spawn(const std::vector<std::string>& argv, const std::string& in,
             const std::string& out, const std::string& err, bool append) {
   std::vector<char*> args;
-  for (const std::string& a : argv)
+  args.reserve(argv.size() + 1);
+  for (const std::string& a : argv) {
     args.push_back(const_cast<char*>(a.c_str()));
+  }
   args.push_back(nullptr);
   pid_t pid = ::fork();
   if (pid != 0) return pid;
@@ -94,7 +96,7 @@ int FreePort() {
 
 absl::StatusOr<std::unique_ptr<TestServer>> TestServer::Start(
     bool seed_examples, std::vector<std::string> extra_args,
-    std::optional<TlsOptions> tls) {
+    const std::optional<TlsOptions>& tls) {
   std::unique_ptr<TestServer> server(new TestServer());
   server->dir_ = std::make_unique<TempDir>();
   server->data_dir_ = server->dir_->File("data");

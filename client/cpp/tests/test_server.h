@@ -37,7 +37,7 @@ class TestServer {
   /// health check says SERVING (over TLS with `tls`, for a TLS server).
   static absl::StatusOr<std::unique_ptr<TestServer>> Start(
       bool seed_examples = false, std::vector<std::string> extra_args = {},
-      std::optional<TlsOptions> tls = std::nullopt);
+      const std::optional<TlsOptions>& tls = std::nullopt);
   ~TestServer();  // SIGTERM, then SIGKILL after 15 s
 
   const std::string& address() const { return address_; }

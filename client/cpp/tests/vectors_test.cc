@@ -124,7 +124,7 @@ TEST(VectorsTest, ThroughEvaluateAndStream) {
     uint64_t want_seq = 1;
     absl::Status status = (*client)->EvaluateStream(
         batches,
-        [&](v1::FrameResult r) {
+        [&](const v1::FrameResult& r) {
           EXPECT_EQ(r.seq(), want_seq++);
           EXPECT_EQ(r.limit_set_version(), stored->version());
           Append(&streamed, r);
