@@ -73,8 +73,8 @@ Workload GetWorkload(const std::string& name) {
 }
 
 void SetRate(benchmark::State& state, size_t items_per_iter) {
-  state.SetItemsProcessed(int64_t(state.iterations()) *
-                          int64_t(items_per_iter));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(items_per_iter));
 }
 
 /// Runs the benchmark on target `target` (0: the best), restoring it after.
@@ -84,7 +84,7 @@ class ScopedTarget {
   ~ScopedTarget() { ForceSimdTarget(0); }
 };
 
-void BM_Memcpy(benchmark::State& state, std::string w) {
+void BM_Memcpy(benchmark::State& state, const std::string& w) {
   const Workload wl = GetWorkload(w);
   const std::vector<float>& in = *wl.rotations;
   std::vector<float> out(4 * wl.quats());
@@ -96,7 +96,7 @@ void BM_Memcpy(benchmark::State& state, std::string w) {
   SetRate(state, wl.quats());
 }
 
-void BM_Reference(benchmark::State& state, std::string shape) {
+void BM_Reference(benchmark::State& state, const std::string& shape) {
   const JointLimitSpec j = Shape(shape);
   const std::vector<float>& in = Input();
   // 1/64 of the batch: the reference is slow; the rate is per quaternion.
@@ -107,14 +107,15 @@ void BM_Reference(benchmark::State& state, std::string shape) {
       const auto r = reference::Evaluate(
           j, {in[4 * i], in[4 * i + 1], in[4 * i + 2], in[4 * i + 3]},
           Projection::kRadial);
-      for (int k = 0; k < 4; ++k) out[4 * i + k] = float(r.clamped_xyzw[k]);
+      for (int k = 0; k < 4; ++k)
+        out[4 * i + k] = static_cast<float>(r.clamped_xyzw[k]);
     }
     benchmark::DoNotOptimize(out.data());
   }
   SetRate(state, n);
 }
 
-void BM_PaperTable(benchmark::State& state, std::string shape) {
+void BM_PaperTable(benchmark::State& state, const std::string& shape) {
   const PaperTable t = *PaperTable::Build(Shape(shape), 360);
   const std::vector<float>& in = Input();
   std::vector<float> out(in.size());
@@ -144,15 +145,18 @@ void RunExact(benchmark::State& state, const std::string& w, bool clamp,
   }
   size_t outside = 0;
   for (uint8_t s : st) outside += (s & kStatusOutside) != 0;
-  state.counters["outside"] = double(outside) / double(st.size());
-  state.counters["violating_frames"] = double(violating) / double(wl.frames);
+  state.counters["outside"] =
+      static_cast<double>(outside) / static_cast<double>(st.size());
+  state.counters["violating_frames"] =
+      static_cast<double>(violating) / static_cast<double>(wl.frames);
   state.SetLabel(ActiveSimdTarget());
   SetSimdMode(SimdMode::kBest);
   SetRate(state, wl.quats());
 }
 
 /// Clamp, one quaternion per call: the call's fixed cost.
-void BM_OnePerCall(benchmark::State& state, std::string shape, int64_t target) {
+void BM_OnePerCall(benchmark::State& state, const std::string& shape,
+                   int64_t target) {
   const auto set = CompileShape(shape);
   const std::vector<float>& in = Input();
   constexpr size_t kCalls = 4096;
@@ -201,8 +205,9 @@ std::vector<std::pair<std::string, int64_t>> Targets() {
   if (avail.empty()) return t;
   t.emplace_back(SimdTargetName(avail[0]), avail[0]);
   for (int64_t a : avail) {
-    if (a != avail[0] && std::string(SimdTargetName(a)) == "AVX2")
+    if (a != avail[0] && std::string(SimdTargetName(a)) == "AVX2") {
       t.emplace_back("AVX2", a);
+    }
   }
   return t;
 }
@@ -242,8 +247,9 @@ class RatioReporter : public Base {
   void ReportRuns(
       const std::vector<benchmark::BenchmarkReporter::Run>& runs) override {
     for (const auto& r : runs) {
-      if (r.run_type != benchmark::BenchmarkReporter::Run::RT_Iteration)
+      if (r.run_type != benchmark::BenchmarkReporter::Run::RT_Iteration) {
         continue;
+      }
       const auto it = r.counters.find("items_per_second");
       if (it == r.counters.end()) continue;
       std::string name = r.benchmark_name();
@@ -254,10 +260,12 @@ class RatioReporter : public Base {
         name.resize(name.size() - suffix.size());
       }
       if (!best_.count(name)) order_.push_back(name);
-      best_[name] = std::max(best_[name], double(it->second));
+      best_[name] = std::max(best_[name], static_cast<double>(it->second));
       const auto out = r.counters.find("outside");
-      if (out != r.counters.end())
-        outside_[name.substr(0, name.rfind('/'))] = double(out->second);
+      if (out != r.counters.end()) {
+        outside_[name.substr(0, name.rfind('/'))] =
+            static_cast<double>(out->second);
+      }
     }
     Base::ReportRuns(runs);
   }
@@ -274,8 +282,9 @@ class RatioReporter : public Base {
       const Name n = Split(name);
       const double m = rate("BM_Memcpy/" + n.workload);
       char ratio[32] = "";
-      if (m > 0 && n.kind != "BM_OnePerCall")
+      if (m > 0 && n.kind != "BM_OnePerCall") {
         std::snprintf(ratio, sizeof ratio, "%.3f", best_[name] / m);
+      }
       std::fprintf(o, "%-36s %14.4g %10s\n", name.c_str(), best_[name], ratio);
     }
     for (const auto& [tname, target] : Targets()) {
@@ -284,8 +293,10 @@ class RatioReporter : public Base {
       std::string wc, wl, wp;
       for (const char* s : kShapes) {
         const double m = rate(std::string("BM_Memcpy/") + s);
-        const double ch = rate(std::string("BM_ExactCheck/") + s + "/" + tname);
-        const double cl = rate(std::string("BM_ExactClamp/") + s + "/" + tname);
+        const double ch = rate(
+            std::string("BM_ExactCheck/").append(s).append("/").append(tname));
+        const double cl = rate(
+            std::string("BM_ExactClamp/").append(s).append("/").append(tname));
         const double pt = rate(std::string("BM_PaperTable/") + s);
         if (m <= 0 || ch <= 0 || cl <= 0) continue;
         if (ch / m < worst_check) worst_check = ch / m, wc = s;
@@ -328,7 +339,8 @@ class RatioReporter : public Base {
                      1e9 / f30b);
       }
       for (const char* s : kShapes) {
-        const double c = rate(std::string("BM_OnePerCall/") + s + "/" + tname);
+        const double c = rate(
+            std::string("BM_OnePerCall/").append(s).append("/").append(tname));
         if (c > 0) {
           std::fprintf(o, "  one quaternion per call (%s, clamp): %.1f ns\n", s,
                        1e9 / c);
@@ -397,7 +409,8 @@ void RegisterAll() {
 }  // namespace jointlimits::bench
 
 int main(int argc, char** argv) {
-  using namespace jointlimits::bench;
+  using jointlimits::bench::RatioReporter;
+  using jointlimits::bench::RegisterAll;
   RegisterAll();
   // Before Initialize, which removes the flags it knows from argv.
   bool json = false;

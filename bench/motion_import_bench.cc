@@ -137,7 +137,7 @@ int Measure(const std::string& label, const std::string& path, int repeat) {
     absl::StatusOr<jointlimits::motion::BvhClip> clip =
         jointlimits::motion::ReadBvhFile(path);
     if (!clip.ok()) {
-      error = std::string(clip.status().message());
+      error = std::string{clip.status().message()};
       return;
     }
     frames = clip->frame_count;

@@ -35,8 +35,9 @@ absl::StatusOr<MotionWorkload> LoadMotionWorkload(size_t min_quats) {
     w.clip_frames += clip.frame_count;
   }
   const size_t per_frame = 4 * names.size();
-  while (w.rotations.size() < 4 * min_quats)
+  while (w.rotations.size() < 4 * min_quats) {
     w.rotations.insert(w.rotations.end(), once.begin(), once.end());
+  }
   w.frames = w.rotations.size() / per_frame;
   return w;
 }

@@ -65,14 +65,14 @@ absl::StatusOr<PaperTable> PaperTable::Build(const JointLimitSpec& joint,
   t.g_.resize(bins + 1);
   for (int i = 0; i <= bins; ++i) {
     const double phi = 360.0 * i / bins;
-    t.g_[i] =
-        float(std::cos(ExactBoundaryPolarDeg(joint.swing, phi - 90.0) * kDeg));
+    t.g_[i] = static_cast<float>(
+        std::cos(ExactBoundaryPolarDeg(joint.swing, phi - 90.0) * kDeg));
   }
   t.g_[bins] = t.g_[0];
   if (joint.twist.has_value()) {
     t.has_twist_ = true;
-    t.twist_min_rad_ = float(joint.twist->min_deg * kDeg);
-    t.twist_max_rad_ = float(joint.twist->max_deg * kDeg);
+    t.twist_min_rad_ = static_cast<float>(joint.twist->min_deg * kDeg);
+    t.twist_max_rad_ = static_cast<float>(joint.twist->max_deg * kDeg);
   }
   return t;
 }
@@ -101,7 +101,7 @@ double PaperTable::MaxBoundaryErrorDeg(int samples) const {
 void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
                           float* clamped) const {
   const int n = bins();
-  const float to_bin = float(n / (2.0 * kPi));
+  const float to_bin = static_cast<float>(n / (2.0 * kPi));
   for (size_t i = 0; i < count; ++i) {
     float x = in[4 * i], y = in[4 * i + 1], z = in[4 * i + 2],
           w = in[4 * i + 3];
@@ -115,7 +115,7 @@ void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
     const float k = 1.0f - 2.0f * (x * x + y * y);
     // Step 2: phi, the angle of the swing axis u, and g(phi).
     float phi = std::atan2(sy, sx);
-    if (phi < 0) phi += float(2.0 * kPi);
+    if (phi < 0) phi += static_cast<float>(2.0 * kPi);
     const float xb = phi * to_bin;
     const int b = std::min(static_cast<int>(xb), n - 1);
     const float g = g_[b] + (g_[b + 1] - g_[b]) * (xb - b);
@@ -127,8 +127,8 @@ void PaperTable::Evaluate(const float* in, size_t count, uint8_t* status,
     if (has_twist_ && (t < twist_min_rad_ || t > twist_max_rad_)) {
       twist_out = true;
       auto circ = [](float a, float b) {
-        float d = std::fmod(std::abs(a - b), float(2.0 * kPi));
-        return std::min(d, float(2.0 * kPi) - d);
+        float d = std::fmod(std::abs(a - b), static_cast<float>(2.0 * kPi));
+        return std::min(d, static_cast<float>(2.0 * kPi) - d);
       };
       t2 = circ(t, twist_min_rad_) < circ(t, twist_max_rad_) ? twist_min_rad_
                                                              : twist_max_rad_;

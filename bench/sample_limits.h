@@ -80,16 +80,18 @@ inline LimitSetSpec Skeleton30() {
         l.swing = SwingEllipse{20.0 + 2 * j, 15.0 + j};
         break;
       default:
-        if (j % 2)
+        if (j % 2) {
           l.swing = SwingNone{};
-        else
+        } else {
           l.swing = StarPolygon(8, j);
+        }
         break;
     }
     if (j % 4 != 3) l.twist = TwistRange{-20.0 - j, 10.0 + 2 * j};
     if (j % 3 == 0) {
-      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)),
-                    float(u(rng)) + 2.0f};
+      float v[4] = {static_cast<float>(u(rng)), static_cast<float>(u(rng)),
+                    static_cast<float>(u(rng)),
+                    static_cast<float>(u(rng)) + 2.0f};
       const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] +
                                          v[2] * v[2] + v[3] * v[3]);
       l.parent_frame = {v[0] * inv, v[1] * inv, v[2] * inv, v[3] * inv};

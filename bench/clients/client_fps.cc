@@ -20,7 +20,6 @@
 namespace {
 
 using jointlimits::client::Client;
-namespace v1 = jointlimits::v1;
 
 int Main(int argc, char** argv) {
   std::string addr, set, mode = "stream";
@@ -55,8 +54,9 @@ int Main(int argc, char** argv) {
   std::vector<float> rotations(static_cast<size_t>(frames) * joints * 4);
   for (size_t i = 0; i < rotations.size(); i += 4) {
     float n = 0;
-    for (int k = 0; k < 4; ++k)
+    for (int k = 0; k < 4; ++k) {
       n += (rotations[i + k] = normal(rng)) * rotations[i + k];
+    }
     for (int k = 0; k < 4; ++k) rotations[i + k] /= std::sqrt(n);
   }
   jointlimits::client::EvaluateOptions options;

@@ -19,34 +19,38 @@ class LatencyHistogram {
   static constexpr int kSubBits = 7;  // 128 buckets per octave
   static constexpr uint64_t kHalf = 1u << kSubBits;
   static constexpr uint64_t kLinear = kHalf * 2;  // exact below this
-  static constexpr int kBuckets = (64 - kSubBits) * int(kHalf) + int(kHalf);
+  static constexpr int kBuckets =
+      (64 - kSubBits) * static_cast<int>(kHalf) + static_cast<int>(kHalf);
 
   LatencyHistogram() : counts_(kBuckets, 0) {}
 
   static int Index(uint64_t v) {
-    if (v < kLinear) return int(v);
+    if (v < kLinear) return static_cast<int>(v);
     const int msb = 63 - std::countl_zero(v);
     const int shift = msb - kSubBits;
-    return (shift + 1) * int(kHalf) + int(v >> shift) - int(kHalf);
+    return (shift + 1) * static_cast<int>(kHalf) +
+           static_cast<int>(v >> shift) - static_cast<int>(kHalf);
   }
   /// The values [Low(i), High(i)) fall in bucket i.
   static uint64_t Low(int i) {
-    if (uint64_t(i) < kLinear) return uint64_t(i);
-    const int shift = i / int(kHalf) - 1;
-    const uint64_t m = uint64_t(i % int(kHalf)) + kHalf;
+    if (static_cast<uint64_t>(i) < kLinear) return static_cast<uint64_t>(i);
+    const int shift = i / static_cast<int>(kHalf) - 1;
+    const uint64_t m =
+        static_cast<uint64_t>(i % static_cast<int>(kHalf)) + kHalf;
     return m << shift;
   }
   static uint64_t High(int i) {
-    if (uint64_t(i) < kLinear) return uint64_t(i) + 1;
-    const int shift = i / int(kHalf) - 1;
-    const uint64_t m = uint64_t(i % int(kHalf)) + kHalf;
+    if (static_cast<uint64_t>(i) < kLinear) return static_cast<uint64_t>(i) + 1;
+    const int shift = i / static_cast<int>(kHalf) - 1;
+    const uint64_t m =
+        static_cast<uint64_t>(i % static_cast<int>(kHalf)) + kHalf;
     return (m + 1) << shift;
   }
 
   void Record(uint64_t ns) {
     ++counts_[Index(ns)];
     ++count_;
-    sum_ += double(ns);
+    sum_ += static_cast<double>(ns);
     min_ = std::min(min_, ns);
     max_ = std::max(max_, ns);
   }
@@ -62,23 +66,27 @@ class LatencyHistogram {
   uint64_t count() const { return count_; }
   uint64_t min() const { return count_ ? min_ : 0; }
   uint64_t max() const { return max_; }
-  double mean() const { return count_ ? sum_ / double(count_) : 0.0; }
+  double mean() const {
+    return count_ ? sum_ / static_cast<double>(count_) : 0.0;
+  }
 
   /// The value at percentile p (0..100), in ns: the middle of the bucket
   /// holding the ceil(p/100 * count)-th smallest value, within [min, max].
   double Percentile(double p) const {
     if (count_ == 0) return 0.0;
-    uint64_t rank = uint64_t(std::ceil(p / 100.0 * double(count_)));
+    uint64_t rank = static_cast<uint64_t>(
+        std::ceil(p / 100.0 * static_cast<double>(count_)));
     rank = std::clamp<uint64_t>(rank, 1, count_);
     uint64_t seen = 0;
     for (int i = 0; i < kBuckets; ++i) {
       seen += counts_[i];
       if (seen >= rank) {
-        const double mid = 0.5 * double(Low(i) + High(i) - 1);
-        return std::clamp(mid, double(min()), double(max_));
+        const double mid = 0.5 * static_cast<double>(Low(i) + High(i) - 1);
+        return std::clamp(mid, static_cast<double>(min()),
+                          static_cast<double>(max_));
       }
     }
-    return double(max_);
+    return static_cast<double>(max_);
   }
 
   /// Non-empty buckets as (low ns, high ns, count).

@@ -169,13 +169,15 @@ std::vector<Scenario> ParseScenarios(const std::string& text,
       const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
       auto num = [&](int lo, int hi) {
         size_t used = 0;
-        const long x = std::stol(v, &used);
+        const int64_t x = std::stol(v, &used);
         if (used != v.size() || x < lo || x > hi) {
-          throw std::runtime_error("scenario " + k + "=" + v +
-                                   " out of range [" + std::to_string(lo) +
-                                   ", " + std::to_string(hi) + "]");
+          std::string what = "scenario ";
+          what.append(k).append("=").append(v).append(" out of range [");
+          what.append(std::to_string(lo)).append(", ");
+          what.append(std::to_string(hi)).append("]");
+          throw std::runtime_error(what);
         }
-        return int(x);
+        return static_cast<int>(x);
       };
       if (k == "S" || k == "s") {
         s.S = num(1, 4096);
@@ -253,19 +255,20 @@ double ProcessCpuSeconds(pid_t pid) {
   if (close_paren == std::string::npos) return 0.0;
   std::stringstream rest(line.substr(close_paren + 2));
   std::string field;
-  unsigned long long utime = 0, stime = 0;
+  uint64_t utime = 0, stime = 0;
   for (int i = 3; i <= 15 && (rest >> field); ++i) {
     if (i == 14) utime = std::stoull(field);
     if (i == 15) stime = std::stoull(field);
   }
-  return double(utime + stime) / double(sysconf(_SC_CLK_TCK));
+  return static_cast<double>(utime + stime) /
+         static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 double SelfCpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 class SpawnedServer {
@@ -317,6 +320,7 @@ class SpawnedServer {
       sigemptyset(&none);
       sigprocmask(SIG_SETMASK, &none, nullptr);
       std::vector<char*> argv;
+      argv.reserve(args.size() + 1);
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
       execv(path_.c_str(), argv.data());
@@ -359,8 +363,9 @@ class SpawnedServer {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    total_cpu_ = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+    total_cpu_ =
+        static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+        1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
     pid_ = -1;
     Cleanup();
     return total_cpu_;
@@ -454,8 +459,9 @@ v1::LimitSet GeneratedLimitSet(int J) {
     // For the speed rule (T=1 scenarios); unused without timestamps.
     l->set_max_speed_deg_s(720.0 + 10.0 * j);
     if (j % 3 == 0) {
-      float v[4] = {float(u(rng)), float(u(rng)), float(u(rng)),
-                    float(u(rng)) + 2.0f};
+      float v[4] = {static_cast<float>(u(rng)), static_cast<float>(u(rng)),
+                    static_cast<float>(u(rng)),
+                    static_cast<float>(u(rng)) + 2.0f};
       const float inv = 1.0f / std::sqrt(v[0] * v[0] + v[1] * v[1] +
                                          v[2] * v[2] + v[3] * v[3]);
       v1::Quat* q = l->mutable_parent_frame();
@@ -520,12 +526,12 @@ grpc::Slice SerializedBatch(const Scenario& s, const std::string& set_name,
                             const std::vector<float>* rest = nullptr) {
   v1::FrameBatch b;
   b.set_limit_set(set_name);
-  b.set_frame_count(uint32_t(s.B));
+  b.set_frame_count(static_cast<uint32_t>(s.B));
   b.set_clamp(s.clamp);
   b.set_report_excess(s.report_excess);
   b.set_projection(s.projection);
-  const size_t quats = size_t(s.B) * size_t(s.J);
-  b.mutable_rotations()->Resize(int(quats * 4), 0.0f);
+  const size_t quats = static_cast<size_t>(s.B) * static_cast<size_t>(s.J);
+  b.mutable_rotations()->Resize(static_cast<int>(quats * 4), 0.0f);
   float* r = b.mutable_rotations()->mutable_data();
   std::mt19937 rng(seed);
   if (!s.walk) {
@@ -534,16 +540,17 @@ grpc::Slice SerializedBatch(const Scenario& s, const std::string& set_name,
     // Frame 0 at the joint's rest pose (given, else the identity), then
     // each joint turns 2 degrees per frame about a random axis:
     // q_f = (sin 1deg a, cos 1deg) q_{f-1}.
-    const size_t J = size_t(s.J);
+    const size_t J = static_cast<size_t>(s.J);
     for (size_t j = 0; j < J; ++j) {
       const float* p = rest != nullptr ? &(*rest)[4 * j] : nullptr;
-      for (int k = 0; k < 4; ++k)
+      for (int k = 0; k < 4; ++k) {
         r[4 * j + k] = p ? p[k] : (k == 3 ? 1.0f : 0.0f);
+      }
     }
     std::normal_distribution<float> g;
     const float sh = std::sin(1.0f * 3.14159265f / 180.0f);
     const float ch = std::cos(1.0f * 3.14159265f / 180.0f);
-    for (size_t f = 1; f < size_t(s.B); ++f) {
+    for (size_t f = 1; f < static_cast<size_t>(s.B); ++f) {
       for (size_t j = 0; j < J; ++j) {
         float a[3] = {g(rng), g(rng), g(rng)};
         const float n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
@@ -582,7 +589,7 @@ void PutVarint(uint64_t v, std::string* out) {
     uint8_t b = v & 0x7f;
     v >>= 7;
     if (v) b |= 0x80;
-    out->push_back(char(b));
+    out->push_back(static_cast<char>(b));
   } while (v);
 }
 
@@ -593,16 +600,17 @@ void PutVarint(uint64_t v, std::string* out) {
 grpc::Slice TimesSlice(uint64_t seq, int frames) {
   std::string out;
   const std::string subject = "avatar-" + std::to_string(seq % kTimedSubjects);
-  out.push_back(char(0x42));
+  out.push_back(static_cast<char>(0x42));
   PutVarint(subject.size(), &out);
   out += subject;
   std::string packed;
-  const int64_t first = int64_t(seq / kTimedSubjects) * frames;
+  const int64_t first = static_cast<int64_t>(seq / kTimedSubjects) * frames;
   for (int f = 0; f < frames; ++f) {
     const int64_t t = (first + f) * kFrameUs;
-    PutVarint(uint64_t(t) << 1 ^ uint64_t(t >> 63), &packed);
+    PutVarint(static_cast<uint64_t>(t) << 1 ^ static_cast<uint64_t>(t >> 63),
+              &packed);
   }
-  out.push_back(char(0x4a));
+  out.push_back(static_cast<char>(0x4a));
   PutVarint(packed.size(), &out);
   out += packed;
   return grpc::Slice(out);
@@ -626,7 +634,7 @@ class SliceReader {
     for (int shift = 0; shift < 64; shift += 7) {
       uint8_t b;
       if (!Byte(&b)) return false;
-      *v |= uint64_t(b & 0x7f) << shift;
+      *v |= static_cast<uint64_t>(b & 0x7f) << shift;
       if (!(b & 0x80)) return true;
     }
     return false;
@@ -667,7 +675,8 @@ ResultShape Scan(const std::vector<grpc::Slice>& slices) {
   while (!in.AtEnd()) {
     uint64_t tag, v;
     if (!in.Varint(&tag)) return r.malformed = true, r;
-    const int field = int(tag >> 3), wire = int(tag & 7);
+    const int field = static_cast<int>(tag >> 3),
+              wire = static_cast<int>(tag & 7);
     if (wire == 0) {
       if (!in.Varint(&v)) return r.malformed = true, r;
       if (field == 1) r.seq = v;
@@ -760,9 +769,10 @@ struct Expect {
 
 void Check(const ResultShape& r, uint64_t seq, const Expect& e, Tally* t) {
   if (r.malformed) return t->Error("malformed FrameResult");
-  if (r.has_error)
+  if (r.has_error) {
     return t->Error("FrameResult.error set (seq " + std::to_string(r.seq) +
                     ")");
+  }
   if (r.seq != seq) {
     return t->Error("seq " + std::to_string(r.seq) + ", want " +
                     std::to_string(seq));
@@ -790,7 +800,7 @@ class StreamClient final
         w_(w),
         stop_(stop),
         latch_(latch),
-        sent_(size_t(window)) {
+        sent_(static_cast<size_t>(window)) {
     stub->PrepareBidiStreamingCall(&ctx_, kStreamMethod, grpc::StubOptions(),
                                    this);
   }
@@ -839,7 +849,8 @@ class StreamClient final
       if (inflight_ == 0) {
         tally_.Error("a result for no batch in flight");
       } else {
-        const size_t slot = size_t(first_ % uint64_t(window_));
+        const size_t slot =
+            static_cast<size_t>(first_ % static_cast<uint64_t>(window_));
         const Clock::time_point sent = sent_[slot];
         Check(shape, first_, expect_, &tally_);
         ++tally_.all;
@@ -847,7 +858,7 @@ class StreamClient final
         --inflight_;
         if (now >= w_->start && now < w_->stop) {
           ++tally_.completed;
-          tally_.hist.Record(uint64_t(
+          tally_.hist.Record(static_cast<uint64_t>(
               std::chrono::duration_cast<std::chrono::nanoseconds>(now - sent)
                   .count()));
         }
@@ -882,13 +893,15 @@ class StreamClient final
         stop_->load(std::memory_order_relaxed)) {
       return false;
     }
-    const uint64_t seq = first_ + uint64_t(inflight_);
+    const uint64_t seq = first_ + static_cast<uint64_t>(inflight_);
     grpc::Slice parts[3] = {SeqSlice(seq), payloads_[seq % payloads_.size()]};
-    if (expect_.timed_frames > 0)
+    if (expect_.timed_frames > 0) {
       parts[2] = TimesSlice(seq, expect_.timed_frames);
+    }
     grpc::ByteBuffer next(parts, expect_.timed_frames > 0 ? 3 : 2);
     request_.Swap(&next);
-    sent_[size_t(seq % uint64_t(window_))] = Clock::now();
+    sent_[static_cast<size_t>(seq % static_cast<uint64_t>(window_))] =
+        Clock::now();
     ++inflight_;
     writing_ = true;
     return true;
@@ -934,7 +947,7 @@ class UnaryCaller {
         stop_(stop),
         latch_(latch),
         outstanding_(window),
-        slots_(size_t(window)) {}
+        slots_(static_cast<size_t>(window)) {}
 
   void Go() {
     for (size_t i = 0; i < slots_.size(); ++i) Issue(i);
@@ -975,10 +988,10 @@ class UnaryCaller {
     s.sent = Clock::now();
     stub_->UnaryCall(s.ctx.get(), kEvaluateMethod, grpc::StubOptions(),
                      &s.request, &s.response,
-                     [this, i](grpc::Status st) { Done(i, std::move(st)); });
+                     [this, i](const grpc::Status& st) { Done(i, st); });
   }
 
-  void Done(size_t i, grpc::Status st) {
+  void Done(size_t i, const grpc::Status& st) {
     Slot& s = slots_[i];
     const auto now = Clock::now();
     ResultShape shape;
@@ -1002,7 +1015,7 @@ class UnaryCaller {
         ++tally_.all;
         if (now >= w_->start && now < w_->stop) {
           ++tally_.completed;
-          tally_.hist.Record(uint64_t(
+          tally_.hist.Record(static_cast<uint64_t>(
               std::chrono::duration_cast<std::chrono::nanoseconds>(now - s.sent)
                   .count()));
         }
@@ -1041,8 +1054,10 @@ struct Server {
 Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   // The limit set.
   std::vector<std::shared_ptr<grpc::Channel>> channels;
-  for (int c = 0; c < s.C; ++c)
+  channels.reserve(static_cast<size_t>(s.C));
+  for (int c = 0; c < s.C; ++c) {
     channels.push_back(MakeChannel(server.address, c));
+  }
   std::string set_name = o.limit_set;
   if (set_name.empty()) {
     auto it = server.set_for_joints.find(s.J);
@@ -1067,18 +1082,22 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
     }
   }
   std::vector<std::unique_ptr<grpc::GenericStub>> stubs;
-  for (auto& ch : channels)
+  stubs.reserve(channels.size());
+  for (auto& ch : channels) {
     stubs.push_back(std::make_unique<grpc::GenericStub>(ch));
+  }
 
-  const uint64_t quats = uint64_t(s.B) * uint64_t(s.J);
+  const uint64_t quats =
+      static_cast<uint64_t>(s.B) * static_cast<uint64_t>(s.J);
   const Expect expect{
       quats, s.clamp ? quats * 16 : 0, s.report_excess ? quats * 4 : 0,
       s.report_excess && s.timed ? quats * 4 : 0, s.timed ? s.B : 0};
   // Distinct random payloads per stream, fewer when batches are large.
   const uint64_t batch_bytes = quats * 16;
-  const int variants = int(std::clamp<uint64_t>(
-      (64ull << 20) / std::max<uint64_t>(1, batch_bytes * uint64_t(s.S)), 1,
-      uint64_t(std::max(1, o.variants))));
+  const int variants = static_cast<int>(std::clamp<uint64_t>(
+      (64ull << 20) /
+          std::max<uint64_t>(1, batch_bytes * static_cast<uint64_t>(s.S)),
+      1, static_cast<uint64_t>(std::max(1, o.variants))));
 
   Window window;
   std::atomic<bool> stop{false};
@@ -1101,13 +1120,15 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   }
   for (int i = 0; i < s.S; ++i) {
     std::vector<grpc::Slice> payloads;
+    payloads.reserve(static_cast<size_t>(variants));
     for (int v = 0; v < variants; ++v) {
       payloads.push_back(SerializedBatch(
-          s, set_name, o.seed + 7919u * uint32_t(i) + uint32_t(v),
+          s, set_name,
+          o.seed + 7919u * static_cast<uint32_t>(i) + static_cast<uint32_t>(v),
           rest.empty() ? nullptr : &rest));
     }
     request_bytes = payloads[0].size();
-    grpc::GenericStub* stub = stubs[size_t(i % s.C)].get();
+    grpc::GenericStub* stub = stubs[static_cast<size_t>(i % s.C)].get();
     if (s.unary) {
       callers.push_back(std::make_unique<UnaryCaller>(
           stub, std::move(payloads), s.W, expect, &window, &stop, &latch));
@@ -1118,9 +1139,10 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   }
 
   const auto t0 = Clock::now();
-  window.start = t0 + std::chrono::microseconds(int64_t(o.warmup_s * 1e6));
-  window.stop =
-      window.start + std::chrono::microseconds(int64_t(o.duration_s * 1e6));
+  window.start =
+      t0 + std::chrono::microseconds(static_cast<int64_t>(o.warmup_s * 1e6));
+  window.stop = window.start + std::chrono::microseconds(
+                                   static_cast<int64_t>(o.duration_s * 1e6));
   for (auto& st : streams) st->Go();
   for (auto& c : callers) c->Go();
 
@@ -1147,7 +1169,7 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   for (auto& c : callers) total.Merge(c->tally());
   const double secs =
       std::chrono::duration<double>(window.stop - window.start).count();
-  const double bps = double(total.completed) / secs;
+  const double bps = static_cast<double>(total.completed) / secs;
   const LatencyHistogram& h = total.hist;
   auto us = [](double ns) { return std::round(ns / 10.0) / 100.0; };
 
@@ -1171,13 +1193,13 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   j["batches_total"] = total.all;
   j["batches_per_s"] = std::round(bps * 10) / 10;
   j["frames_per_s"] = std::round(bps * s.B);
-  j["quats_per_s"] = std::round(bps * double(quats));
+  j["quats_per_s"] = std::round(bps * static_cast<double>(quats));
   j["p50_us"] = us(h.Percentile(50));
   j["p90_us"] = us(h.Percentile(90));
   j["p99_us"] = us(h.Percentile(99));
   j["p999_us"] = us(h.Percentile(99.9));
-  j["min_us"] = us(double(h.min()));
-  j["max_us"] = us(double(h.max()));
+  j["min_us"] = us(static_cast<double>(h.min()));
+  j["max_us"] = us(static_cast<double>(h.max()));
   j["mean_us"] = us(h.mean());
   j["errors"] = total.errors;
   if (total.errors) j["first_error"] = total.first_error;
@@ -1187,8 +1209,9 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
     j["server_cpu_s"] = std::round(cpu * 1000) / 1000;
     j["server_cores"] = std::round(cpu / secs * 1000) / 1000;
     j["server_cpu_us_per_batch"] =
-        total.completed ? std::round(cpu * 1e8 / double(total.completed)) / 100
-                        : 0.0;
+        total.completed
+            ? std::round(cpu * 1e8 / static_cast<double>(total.completed)) / 100
+            : 0.0;
   } else {
     j["server_cpu_s"] = nullptr;
   }
@@ -1205,7 +1228,8 @@ Json RunOne(const Options& o, const Scenario& s, Server& server, int repeat) {
   if (o.histograms) {
     Json b = Json::array();
     h.ForEachBucket([&](uint64_t lo, uint64_t hi, uint64_t n) {
-      b.push_back({double(lo) / 1000.0, double(hi) / 1000.0, n});
+      b.push_back({static_cast<double>(lo) / 1000.0,
+                   static_cast<double>(hi) / 1000.0, n});
     });
     j["latency_histogram_us"] = b;
   }
@@ -1375,8 +1399,9 @@ int Main(int argc, char** argv) {
           }
           Json j = RunOne(o, s, server, r);
           if (j["errors"].get<uint64_t>() > 0 ||
-              j["batches"].get<uint64_t>() == 0)
+              j["batches"].get<uint64_t>() == 0) {
             rc = 1;
+          }
           if (o.json) {
             std::printf("%s\n", j.dump().c_str());
             std::fflush(stdout);
@@ -1406,9 +1431,10 @@ int Main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "jointlimits-load: %s\n", e.what());
     for (auto& s : spawned) {
-      if (s->pid() > 0)
+      if (s->pid() > 0) {
         std::fprintf(stderr, "%s log:\n%s\n", s->label().c_str(),
                      s->LogTail().c_str());
+      }
     }
     rc = 1;
   }
