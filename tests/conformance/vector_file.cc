@@ -74,7 +74,7 @@ VectorCase LoadVectorCase(const std::string& path) {
   absl::StatusOr<v1::LimitSet> set =
       wire::ParseLimitSetJson(doc.at("limit_set").dump());
   if (!set.ok()) {
-    throw std::runtime_error(path + ": " + std::string(set.status().message()));
+    throw std::runtime_error(path + ": " + std::string{set.status().message()});
   }
   v.limit_set = *std::move(set);
   v.frame_count = doc.at("frame_count").get<size_t>();
@@ -114,7 +114,7 @@ StreamCase LoadStreamCase(const std::string& path) {
     absl::StatusOr<v1::LimitSet> set = wire::ParseLimitSetJson(ls.dump());
     if (!set.ok()) {
       throw std::runtime_error(path + ": " +
-                               std::string(set.status().message()));
+                               std::string{set.status().message()});
     }
     c.limit_sets.push_back(*std::move(set));
   }
@@ -162,10 +162,12 @@ namespace {
 /// The fields of `got` for a results file (vector_check.py's format).
 json GotFields(const Got& got) {
   json r = {{"status", got.status}, {"violating_frames", got.violating_frames}};
-  if (!got.swing_excess_deg.empty())
+  if (!got.swing_excess_deg.empty()) {
     r["swing_excess_deg"] = Nums(got.swing_excess_deg);
-  if (!got.twist_excess_deg.empty())
+  }
+  if (!got.twist_excess_deg.empty()) {
     r["twist_excess_deg"] = Nums(got.twist_excess_deg);
+  }
   if (!got.rotations.empty()) r["rotations"] = Nums(got.rotations);
   if (!got.again_swing_excess_deg.empty() ||
       !got.again_twist_excess_deg.empty()) {

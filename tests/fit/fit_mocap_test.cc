@@ -62,7 +62,7 @@ Held Inside(const FitResult& fit, const motion::BvhClip& clip) {
 }
 
 FitResult Fit(const std::vector<motion::BvhClip>& clips,
-              FitOptions options = {}) {
+              const FitOptions& options = {}) {
   absl::StatusOr<FitResult> fit = FitLimitSet(clips, options);
   EXPECT_TRUE(fit.ok()) << fit.status();
   return fit.ok() ? *std::move(fit) : FitResult{};

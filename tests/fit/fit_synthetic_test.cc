@@ -62,8 +62,9 @@ JointLimitSpec KnownArm(const ref::Vec3& bone) {
   SwingPolygon polygon;
   const double polar[8] = {55, 35, 22, 45, 65, 30, 28, 48};
   const double azimuth[8] = {-170, -120, -60, -20, 30, 80, 120, 150};
-  for (int k = 0; k < 8; ++k)
+  for (int k = 0; k < 8; ++k) {
     polygon.vertices.push_back({polar[k], azimuth[k]});
+  }
   limit.swing = polygon;
   limit.twist = TwistRange{-30.0, 50.0};
   return limit;

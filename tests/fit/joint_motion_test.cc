@@ -13,7 +13,6 @@
 namespace jointlimits::fit {
 namespace {
 
-using testing::JointDef;
 using testing::MakeClip;
 using testing::SetRotation;
 namespace ref = ::jointlimits::reference;

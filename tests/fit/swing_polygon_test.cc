@@ -105,6 +105,7 @@ TEST(SwingPolygonTest, SmallestCapAndShortestArc) {
   // A ring of directions plus many near one edge: the centre stays at the
   // ring's axis (the mean would not).
   std::vector<glm::dvec3> ring;
+  ring.reserve(36 + 200);
   for (int k = 0; k < 36; ++k) ring.push_back(Dir(50, 10.0 * k));
   for (int k = 0; k < 200; ++k) ring.push_back(Dir(45, 0.1 * k));
   const glm::dvec3 r = SmallestCapCentre(ring);
@@ -133,7 +134,7 @@ PolygonFit FitAndCheck(const std::vector<glm::dvec3>& directions, int n,
   PolygonFitOptions options;
   options.vertices = n;
   options.margin_rad = margin_deg * kDeg;
-  const PolygonFit fit = FitSwingPolygon(directions, options);
+  PolygonFit fit = FitSwingPolygon(directions, options);
   EXPECT_EQ(fit.polygon.vertices.size(), static_cast<size_t>(n));
   EXPECT_EQ(fit.unreachable, 0u);
   LimitSetSpec spec;

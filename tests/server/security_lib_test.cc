@@ -110,7 +110,7 @@ Authorizer TestAuthorizer() {
 
 TEST(AuthorizerTest, CodesForEveryCase) {
   Authorizer auth = TestAuthorizer();
-  auto check = [&](std::optional<std::string> header, Scope scope) {
+  auto check = [&](const std::optional<std::string>& header, Scope scope) {
     return auth.Check(header, scope, "/m").status().code();
   };
   using absl::StatusCode;
