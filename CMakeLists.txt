@@ -43,9 +43,9 @@ endif()
 if(JOINTLIMITS_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
-if(JOINTLIMITS_BUILD_FUZZ)
-  add_subdirectory(fuzz)
-endif()
+# Under the fuzz preset the libFuzzer binaries; in every other build the
+# fuzz targets' sources as a compile-only library (fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)
 if(JOINTLIMITS_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)
   add_subdirectory(bench)
