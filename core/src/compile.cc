@@ -215,6 +215,8 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
           t.min_s.push_back(static_cast<float>(std::sin(lo)));
       t.max_c.push_back(static_cast<float>(std::cos(hi))),
           t.max_s.push_back(static_cast<float>(std::sin(hi)));
+      t.mid_c.push_back(static_cast<float>(std::cos((lo + hi) / 2))),
+          t.mid_s.push_back(static_cast<float>(std::sin((lo + hi) / 2)));
       const double bias = std::min(kClampBiasRad, (hi - lo) / 4);
       t.clamp_min_z.push_back(static_cast<float>(std::sin((lo + bias) / 2)));
       t.clamp_min_w.push_back(static_cast<float>(std::cos((lo + bias) / 2)));
@@ -231,7 +233,7 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
       t.min_z.push_back(-1), t.min_w.push_back(0), t.max_z.push_back(1),
           t.max_w.push_back(0);
       t.min_c.push_back(1), t.min_s.push_back(0), t.max_c.push_back(1),
-          t.max_s.push_back(0);
+          t.max_s.push_back(0), t.mid_c.push_back(1), t.mid_s.push_back(0);
       t.clamp_min_z.push_back(-1), t.clamp_min_w.push_back(0),
           t.clamp_max_z.push_back(1), t.clamp_max_w.push_back(0);
       t.tie_to_max.push_back(0);
@@ -242,14 +244,14 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   // up to J + 16: the kernel loads the parameters of 16 lanes holding
   // joints j0, j0 + 1, ... (mod J) as one vector from &a[j0].
   for (auto* v :
-       {&t.px,         &t.py,          &t.pz,          &t.pw,
-        &t.cx,         &t.cy,          &t.cz,          &t.cw,
-        &t.rx,         &t.ry,          &t.rz,          &t.rw,
-        &t.inv_a2,     &t.inv_b2,      &t.bin_scale,   &t.min_at_neg180,
-        &t.min_z,      &t.min_w,       &t.max_z,       &t.max_w,
-        &t.min_c,      &t.min_s,       &t.max_c,       &t.max_s,
-        &t.tie_to_max, &t.clamp_min_z, &t.clamp_min_w, &t.clamp_max_z,
-        &t.clamp_max_w}) {
+       {&t.px,          &t.py,          &t.pz,         &t.pw,
+        &t.cx,          &t.cy,          &t.cz,         &t.cw,
+        &t.rx,          &t.ry,          &t.rz,         &t.rw,
+        &t.inv_a2,      &t.inv_b2,      &t.bin_scale,  &t.min_at_neg180,
+        &t.min_z,       &t.min_w,       &t.max_z,      &t.max_w,
+        &t.min_c,       &t.min_s,       &t.max_c,      &t.max_s,
+        &t.mid_c,       &t.mid_s,       &t.tie_to_max, &t.clamp_min_z,
+        &t.clamp_min_w, &t.clamp_max_z, &t.clamp_max_w}) {
     WrapTo(*v, padded);
   }
   for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last, &t.edge_base,

@@ -48,11 +48,11 @@ struct JointTable {
   AlignedVector<int32_t> edge_base, edge_span;
   // Twist: 1 when the range starts at -180; the twist quaternions (z, w) =
   // (sin, cos) of half of each end (unlimited: the ends -180 and 180); (cos,
-  // sin) of each end's full angle; 1 when an exact tie between both ends goes
-  // to max.
+  // sin) of each end's full angle and of the range's middle (min + max)/2
+  // (unlimited: 0); 1 when an exact tie between both ends goes to max.
   AlignedVector<float> min_at_neg180;
   AlignedVector<float> min_z, min_w, max_z, max_w;
-  AlignedVector<float> min_c, min_s, max_c, max_s;
+  AlignedVector<float> min_c, min_s, max_c, max_s, mid_c, mid_s;
   /// The ends a twist clamp goes to: kClampBiasRad inside each end (at most
   /// a quarter of the range), so that the clamped twist re-checks inside.
   AlignedVector<float> clamp_min_z, clamp_min_w, clamp_max_z, clamp_max_w;

@@ -22,7 +22,8 @@
 ///  4. the verdicts: TwistInside, PolygonInside (the polygon's edge from
 ///     PolygonSector), EllipseInside;
 ///  5. the boundary on h's meridian as a half-angle swing (sin(f/2) u_perp,
-///     cos(f/2)) ~ (k1 u_perp, k2), f its polar angle: PolygonBoundary,
+///     cos(f/2)) ~ (k1 u_perp, k2), f its polar angle, u = h/|h| (or h
+///     itself, where only polygons need it): PolygonBoundary,
 ///     EllipseInside;
 ///  6. ClampSwing (that swing turned kInwardBias toward z) and
 ///     ClampedRotation (swing' twist', twist' the nearer end kClampBiasRad
@@ -136,6 +137,18 @@ HWY_INLINE VecF<D> RSqrt(D d, VecF<D> x) {
 template <class D>
 HWY_INLINE VecF<D> RSqrtPrecise(D d, VecF<D> x) {
   return RSqrt<kPreciseNewtonSteps>(d, x);
+}
+
+/// sqrt(x) to the float's precision for normal x > 0: x / sqrt(x) where
+/// one Newton step suffices (AVX-512's 14-bit estimate), the square-root
+/// unit (correctly rounded, otherwise idle) where it would take two.
+template <class D>
+HWY_INLINE VecF<D> SqrtPrecise(D d, VecF<D> x) {
+  if constexpr (kPreciseNewtonSteps == 1) {
+    return hn::Mul(x, RSqrtPrecise(d, x));
+  } else {
+    return hn::Sqrt(x);
+  }
 }
 
 /// 1/x for normal x: the hardware estimate and kNewtonSteps of
@@ -442,6 +455,21 @@ HWY_INLINE MaskF<D> TwistInside(D d, VecF<D> tz, VecF<D> tw, VecF<D> min_z,
       hn::And(hn::Eq(tw, zero), hn::Gt(at_neg180, zero)));
 }
 
+/// The twist end a clamp goes to, the nearer around the circle: cos(t - max)
+/// > cos(t - min), and as cos(t - max) - cos(t - min) =
+/// 2 sin(t - mid) sin((max - min)/2) with mid = (min + max)/2 and the second
+/// factor > 0, the sign of sin(t - mid) = sin t cos mid - cos t sin mid
+/// ((ct, st) = (cos t, sin t) up to a positive scale); an exact tie goes
+/// where `tie_to_max` > 0 says.
+template <class D>
+HWY_INLINE MaskF<D> TwistToMax(D d, VecF<D> ct, VecF<D> st, VecF<D> mid_c,
+                               VecF<D> mid_s, VecF<D> tie_to_max) {
+  const VecF<D> zero = hn::Zero(d);
+  const VecF<D> side = hn::MulSub(st, mid_c, hn::Mul(ct, mid_s));
+  return hn::Or(hn::Gt(side, zero),
+                hn::And(hn::Eq(side, zero), hn::Gt(tie_to_max, zero)));
+}
+
 /// The polygon verdict: a' is inside iff a' . n >= 0, n the great-circle
 /// normal of the edge whose sector holds a' (Liu & Prakash's spherical
 /// polygon). With a'/2 = (h, az_half), az_half = (s^2 - r^2)/2 (the swing
@@ -454,22 +482,25 @@ HWY_INLINE MaskF<D> PolygonInside(D d, VecF<D> hx, VecF<D> hy, VecF<D> az_half,
                 hn::Zero(d));
 }
 
-/// The polygon's boundary on the meridian of unit azimuth u = h/|h|, as the
-/// half-angle swing that takes z there: its polar angle f solves
-/// sin f (n_xy . u) + cos f n_z = 0, i.e. with b = n_xy . u and
-/// dd = sqrt(b^2 + n_z^2), tan(f/2) = (b + dd) / n_z = n_z / (dd - b).
-/// Returns tan(f/2) = k1 / k2 in the form without cancellation (b >= 0:
-/// the first). n_z > 0: +z is inside every polygon.
+/// The polygon's boundary on the meridian of azimuth u (any length, u2 =
+/// |u|^2: h itself needs no normalization), as the half-angle swing that
+/// takes z there: its polar angle f solves sin f (n_xy . u/|u|) + cos f n_z
+/// = 0, i.e. with b = n_xy . u and dd = sqrt(b^2 + n_z^2 u2) (the meridian
+/// plane, normal z x u, meeting the edge plane),
+/// tan(f/2) = (b + dd) / (n_z |u|) = n_z |u| / (dd - b).
+/// Returns tan(f/2) = k1 |u| / k2 in the form without cancellation (b >= 0:
+/// k1 = b + dd, k2 = n_z u2; else k1 = n_z, k2 = dd - b), with one
+/// square root. n_z > 0: +z is inside every polygon.
 template <class D>
-HWY_INLINE void PolygonBoundary(D d, VecF<D> ux, VecF<D> uy, VecF<D> nx,
-                                VecF<D> ny, VecF<D> nz, VecF<D>& k1,
+HWY_INLINE void PolygonBoundary(D d, VecF<D> ux, VecF<D> uy, VecF<D> u2,
+                                VecF<D> nx, VecF<D> ny, VecF<D> nz, VecF<D>& k1,
                                 VecF<D>& k2) {
   const VecF<D> b = hn::MulAdd(nx, ux, hn::Mul(ny, uy));
-  const VecF<D> dd2 = hn::MulAdd(b, b, hn::Mul(nz, nz));
-  const VecF<D> dd = hn::Mul(dd2, RSqrtPrecise(d, dd2));
+  const VecF<D> dd =
+      SqrtPrecise(d, hn::MulAdd(b, b, hn::Mul(hn::Mul(nz, nz), u2)));
   const MaskF<D> ahead = hn::Ge(b, hn::Zero(d));
   k1 = hn::IfThenElse(ahead, hn::Add(b, dd), nz);
-  k2 = hn::IfThenElse(ahead, nz, hn::Sub(dd, b));
+  k2 = hn::IfThenElse(ahead, hn::Mul(nz, u2), hn::Sub(dd, b));
 }
 
 /// The ellipse verdict (half angles a, b about x and y): the boundary's polar
@@ -506,18 +537,28 @@ HWY_INLINE void UnitAzimuth(D d, VecF<D> hx, VecF<D> hy, VecF<D>& ux,
 }
 
 /// The clamped swing: the boundary's half-angle swing (k1 u_perp, k2),
-/// u_perp = z x u = (-u_y, u_x) (tan(f/2) = k1 / k2), turned kInwardBias
-/// toward z about the same axis, i.e. (k1, k2) rotated by -kInwardBias/2:
-/// the limit is star-shaped about z, so the meridian inside the boundary is
-/// inside, and the rounding of the output cannot leave it outside. Returns
-/// (x, y, w) of the swing up to scale (z = 0). The one place the clamp's
-/// formula lives, with PolygonBoundary and EllipseInside's (k1, k2).
+/// u_perp = z x u = (-u_y, u_x) (u of any length, u2 = |u|^2: tan(f/2) =
+/// k1 |u| / k2), turned kInwardBias toward z about the same axis, i.e.
+/// (k1 |u|, k2) rotated by -kInwardBias/2: the limit is star-shaped about z,
+/// so the meridian inside the boundary is inside, and the rounding of the
+/// output cannot leave it outside. |u| of the bias is the 12-bit estimate
+/// (the bias need not be exact, the azimuth and f are; every lane takes
+/// it, unit or not, so that all paths round alike), and (k1, k2) are first
+/// scaled by its 1/|u|^2, so that the swing's norm stays far from underflow
+/// where h is tiny (near a half turn). Returns (x, y, w) of the swing up to
+/// scale (z = 0). The one place the clamp's formula lives, with
+/// PolygonBoundary and EllipseInside's (k1, k2).
 template <class D>
-HWY_INLINE void ClampSwing(D d, VecF<D> ux, VecF<D> uy, VecF<D> k1, VecF<D> k2,
-                           VecF<D>& sx, VecF<D>& sy, VecF<D>& sw) {
+HWY_INLINE void ClampSwing(D d, VecF<D> ux, VecF<D> uy, VecF<D> u2, VecF<D> k1,
+                           VecF<D> k2, VecF<D>& sx, VecF<D>& sy, VecF<D>& sw) {
   const VecF<D> sb = hn::Set(d, 0.5f * kInwardBias);  // sin(b/2)
-  const VecF<D> k1b = hn::NegMulAdd(k2, sb, k1);
-  sw = hn::MulAdd(k1, sb, k2);
+  const VecF<D> inv_len = hn::ApproximateReciprocalSqrt(u2);
+  const VecF<D> g = hn::Mul(inv_len, inv_len);
+  k1 = hn::Mul(k1, g), k2 = hn::Mul(k2, g);
+  const VecF<D> sb_x = hn::Mul(sb, inv_len);  // sin(b/2) / |u|
+  const VecF<D> sb_w = hn::Mul(sb_x, u2);     // sin(b/2) |u|
+  const VecF<D> k1b = hn::NegMulAdd(k2, sb_x, k1);
+  sw = hn::MulAdd(k1, sb_w, k2);
   sx = hn::Neg(hn::Mul(k1b, uy));
   sy = hn::Mul(k1b, ux);
 }
@@ -609,8 +650,10 @@ struct State {
   MaskF<D> half_turn;  ///< s^2 < kHalfTurnS2: h is (y, -x), a' is -z
   VecF<D> sw_in;       ///< w of the input's swing (-h_y, h_x, 0, sw_in)
   MaskF<D> twist_out, swing_out;
-  VecF<D> ux, uy;  ///< the clamped swing's azimuth (unit)
-  VecF<D> k1, k2;  ///< its boundary's half angle: tan(f/2) = k1 / k2
+  /// The clamped swing's azimuth u: unit, or h itself where only polygons
+  /// need it; u2 = |u|^2.
+  VecF<D> ux, uy, u2;
+  VecF<D> k1, k2;  ///< its boundary's half angle: tan(f/2) = k1 |u| / k2
   VecF<D> swing_excess_deg;
 };
 
@@ -672,10 +715,11 @@ HWY_NOINLINE void NearestBoundary(const CompiledData& cd,
                                   const Params<D, kUniform>& p, State<D>& st) {
   const D d;
   HWY_ALIGN float hx[kMaxLanes], hy[kMaxLanes], az[kMaxLanes];
-  HWY_ALIGN float ux[kMaxLanes], uy[kMaxLanes], k1[kMaxLanes], k2[kMaxLanes];
+  HWY_ALIGN float ux[kMaxLanes], uy[kMaxLanes], u2[kMaxLanes];
+  HWY_ALIGN float k1[kMaxLanes], k2[kMaxLanes];
   hn::Store(st.hx, d, hx), hn::Store(st.hy, d, hy);
   hn::Store(hn::Sub(st.s2, st.r2), d, az);
-  hn::Store(st.ux, d, ux), hn::Store(st.uy, d, uy);
+  hn::Store(st.ux, d, ux), hn::Store(st.uy, d, uy), hn::Store(st.u2, d, u2);
   hn::Store(st.k1, d, k1), hn::Store(st.k2, d, k2);
   uint64_t bits = 0, half_bits = 0;
   hn::StoreMaskBits(d, st.swing_out, reinterpret_cast<uint8_t*>(&bits));
@@ -688,18 +732,21 @@ HWY_NOINLINE void NearestBoundary(const CompiledData& cd,
     // a' (at a half turn -z: h is then the meridian's direction only).
     const float a[3] = {half ? 0.0f : 2.0f * hx[l], half ? 0.0f : 2.0f * hy[l],
                         az[l]};
-    // The radial point: polar angle f at azimuth u.
-    const float n = k1[l] * k1[l] + k2[l] * k2[l];
-    const float sf = 2.0f * k1[l] * k2[l] / n;
-    float c[3] = {sf * ux[l], sf * uy[l], (k2[l] * k2[l] - k1[l] * k1[l]) / n};
+    // The radial point: polar angle f at azimuth u (made unit).
+    const float len = std::sqrt(u2[l]);
+    const float kk1 = k1[l] * len;
+    const float n = kk1 * kk1 + k2[l] * k2[l];
+    const float sf = 2.0f * kk1 * k2[l] / (n * len);
+    float c[3] = {sf * ux[l], sf * uy[l], (k2[l] * k2[l] - kk1 * kk1) / n};
     NearestAllowedDirection(cd, j, a, c);
     const float rho = std::sqrt(c[0] * c[0] + c[1] * c[1]);
     ux[l] = rho > 1e-30f ? c[0] / rho : 1.0f;
     uy[l] = rho > 1e-30f ? c[1] / rho : 0.0f;
     k1[l] = c[2] >= 0.0f ? rho : 1.0f - c[2];
     k2[l] = c[2] >= 0.0f ? 1.0f + c[2] : rho;
+    u2[l] = 1.0f;
   }
-  st.ux = hn::Load(d, ux), st.uy = hn::Load(d, uy);
+  st.ux = hn::Load(d, ux), st.uy = hn::Load(d, uy), st.u2 = hn::Load(d, u2);
   st.k1 = hn::Load(d, k1), st.k2 = hn::Load(d, k2);
 }
 
@@ -717,10 +764,10 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
   const V hx = st.hx, hy = st.hy;
   MaskF<D> swing_in = hn::FirstN(d, hn::Lanes(d));  // none: all inside
   st.ux = st.uy = st.k1 = st.k2 = hn::Zero(d);
-  bool have_u = false;
   V nx = hn::Zero(d), ny = nx, nz = nx;
   const bool polygon = p.NeedsKind(cd, kSwingPolygon);
   const bool ellipse = p.NeedsKind(cd, kSwingEllipse);
+  st.u2 = hn::Set(d, 1.0f);
   MaskF<D> is_poly = hn::FirstN(d, 0), is_ell = hn::FirstN(d, 0);
   if (polygon) {
     PolygonSector(cd, p, hx, hy, nx, ny, nz);
@@ -735,7 +782,6 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
   V ek1 = hn::Zero(d), ek2 = hn::Zero(d);
   if (ellipse) {
     UnitAzimuth(d, hx, hy, st.ux, st.uy);
-    have_u = true;
     const MaskF<D> in = EllipseInside(d, st.ux, st.uy, st.r2, st.s2,
                                       p.F(jt.inv_a2), p.F(jt.inv_b2), ek1, ek2);
     is_ell = p.IsKind(cd, kSwingEllipse);
@@ -745,23 +791,35 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
   st.swing_excess_deg = hn::Zero(d);
   if (!need_boundary || hn::AllFalse(d, st.swing_out)) return;
   if (polygon) {
-    if (!have_u) UnitAzimuth(d, hx, hy, st.ux, st.uy);
-    PolygonBoundary(d, st.ux, st.uy, nx, ny, nz, st.k1, st.k2);
+    // The polygon's lanes take h itself as u, whatever else the vector
+    // holds (every path rounds them alike); the floor keeps ClampSwing's
+    // estimate finite where h = 0, a lane inside.
+    const V h2 =
+        hn::Max(hn::MulAdd(hx, hx, hn::Mul(hy, hy)), hn::Set(d, 1e-30f));
+    PolygonBoundary(d, hx, hy, h2, nx, ny, nz, st.k1, st.k2);
+    if (ellipse) {
+      st.ux = hn::IfThenElse(is_ell, st.ux, hx);
+      st.uy = hn::IfThenElse(is_ell, st.uy, hy);
+      st.u2 = hn::IfThenElse(is_ell, st.u2, h2);
+    } else {
+      st.ux = hx, st.uy = hy, st.u2 = h2;
+    }
   }
   if (ellipse) {
     st.k1 = polygon ? hn::IfThenElse(is_ell, ek1, st.k1) : ek1;
     st.k2 = polygon ? hn::IfThenElse(is_ell, ek2, st.k2) : ek2;
   }
   if (need_excess) {
+    const V k1_unit = hn::Mul(st.k1, hn::Sqrt(st.u2));
     st.swing_excess_deg =
-        hn::IfThenElseZero(st.swing_out, SwingExcessDeg(d, st, st.k1, st.k2));
+        hn::IfThenElseZero(st.swing_out, SwingExcessDeg(d, st, k1_unit, st.k2));
   }
   if (proj == Projection::kNearest) {
     // Through a copy: were the state's address to escape into the call, the
     // whole state would live in memory on every path.
     State<D> nearest = st;
     NearestBoundary(cd, p, nearest);
-    st.ux = nearest.ux, st.uy = nearest.uy;
+    st.ux = nearest.ux, st.uy = nearest.uy, st.u2 = nearest.u2;
     st.k1 = nearest.k1, st.k2 = nearest.k2;
   }
 }
@@ -781,26 +839,20 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
   const MaskF<D> twist_out = st.twist_out, swing_out = st.swing_out;
   const MaskF<D> any_out = hn::Or(swing_out, twist_out);
   const bool some_out = !hn::AllFalse(d, any_out);
+  const bool some_twist_out = !hn::AllFalse(d, twist_out);
 
-  // The twist end nearer around the circle: cos(t - end) larger, with
   // (cos t, sin t) = (t_w^2 - t_z^2, 2 t_w t_z) up to scale.
   MaskF<D> to_max = hn::FirstN(d, 0);
-  V max_c = zero, max_s = zero, min_c = zero, min_s = zero;
   V ct = zero, st2 = zero;
-  if (out.twist_excess() || (out.clamped() && some_out)) {
+  if (out.twist_excess() || (out.clamped() && some_twist_out)) {
     ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
     st2 = hn::Mul(hn::Add(tw, tw), tz);
-    max_c = p.F(jt.max_c), max_s = p.F(jt.max_s);
-    min_c = p.F(jt.min_c), min_s = p.F(jt.min_s);
-    const V dot_max = hn::MulAdd(ct, max_c, hn::Mul(st2, max_s));
-    const V dot_min = hn::MulAdd(ct, min_c, hn::Mul(st2, min_s));
-    to_max = hn::Or(
-        hn::Gt(dot_max, dot_min),
-        hn::And(hn::Eq(dot_max, dot_min), hn::Gt(p.F(jt.tie_to_max), zero)));
+    to_max = TwistToMax(d, ct, st2, p.F(jt.mid_c), p.F(jt.mid_s),
+                        p.F(jt.tie_to_max));
   }
   if (out.twist_excess()) {
-    const V end_c = hn::IfThenElse(to_max, max_c, min_c);
-    const V end_s = hn::IfThenElse(to_max, max_s, min_s);
+    const V end_c = hn::IfThenElse(to_max, p.F(jt.max_c), p.F(jt.min_c));
+    const V end_s = hn::IfThenElse(to_max, p.F(jt.max_s), p.F(jt.min_s));
     const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st2, end_c)));
     const V dt = hn::MulAdd(ct, end_c, hn::Mul(st2, end_s));
     const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
@@ -835,17 +887,20 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
     V sx = hn::Neg(st.hy), sy = st.hx, sw = st.sw_in;
     if (!hn::AllFalse(d, swing_out)) {
       V cx, cy, cw;
-      ClampSwing(d, st.ux, st.uy, st.k1, st.k2, cx, cy, cw);
+      ClampSwing(d, st.ux, st.uy, st.u2, st.k1, st.k2, cx, cy, cw);
       sx = hn::IfThenElse(swing_out, cx, sx);
       sy = hn::IfThenElse(swing_out, cy, sy);
       sw = hn::IfThenElse(swing_out, cw, sw);
     }
-    const V tz2 = hn::IfThenElse(
-        twist_out,
-        hn::IfThenElse(to_max, p.F(jt.clamp_max_z), p.F(jt.clamp_min_z)), tz);
-    const V tw2 = hn::IfThenElse(
-        twist_out,
-        hn::IfThenElse(to_max, p.F(jt.clamp_max_w), p.F(jt.clamp_min_w)), tw);
+    V tz2 = tz, tw2 = tw;
+    if (some_twist_out) {
+      tz2 = hn::IfThenElse(
+          twist_out,
+          hn::IfThenElse(to_max, p.F(jt.clamp_max_z), p.F(jt.clamp_min_z)), tz);
+      tw2 = hn::IfThenElse(
+          twist_out,
+          hn::IfThenElse(to_max, p.F(jt.clamp_max_w), p.F(jt.clamp_min_w)), tw);
+    }
     Quat4<D> r;
     if (p.NeedsFrames(cd)) {
       const Quat4<D> P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
