@@ -542,17 +542,20 @@ HWY_INLINE void UnitAzimuth(D d, VecF<D> hx, VecF<D> hy, VecF<D>& ux,
 /// (k1 |u|, k2) rotated by -kInwardBias/2: the limit is star-shaped about z,
 /// so the meridian inside the boundary is inside, and the rounding of the
 /// output cannot leave it outside. |u| of the bias is the 12-bit estimate
-/// (the bias need not be exact, the azimuth and f are; every lane takes
-/// it, unit or not, so that all paths round alike), and (k1, k2) are first
-/// scaled by its 1/|u|^2, so that the swing's norm stays far from underflow
-/// where h is tiny (near a half turn). Returns (x, y, w) of the swing up to
-/// scale (z = 0). The one place the clamp's formula lives, with
+/// (the bias need not be exact, the azimuth and f are; a lane's formula
+/// depends on its u2 alone, so that all paths round alike), and (k1, k2) are
+/// first scaled by its 1/|u|^2, so that the swing's norm stays far from
+/// underflow where h is tiny (near a half turn). Returns (x, y, w) of the swing
+/// up to scale (z = 0). The one place the clamp's formula lives, with
 /// PolygonBoundary and EllipseInside's (k1, k2).
 template <class D>
 HWY_INLINE void ClampSwing(D d, VecF<D> ux, VecF<D> uy, VecF<D> u2, VecF<D> k1,
                            VecF<D> k2, VecF<D>& sx, VecF<D>& sy, VecF<D>& sw) {
   const VecF<D> sb = hn::Set(d, 0.5f * kInwardBias);  // sin(b/2)
-  const VecF<D> inv_len = hn::ApproximateReciprocalSqrt(u2);
+  // Unit lanes (u2 = 1 exactly: the ellipse's) take |u| = 1 itself.
+  const MaskF<D> unit = hn::Eq(u2, hn::Set(d, 1.0f));
+  const VecF<D> inv_len =
+      hn::IfThenElse(unit, hn::Set(d, 1.0f), hn::ApproximateReciprocalSqrt(u2));
   const VecF<D> g = hn::Mul(inv_len, inv_len);
   k1 = hn::Mul(k1, g), k2 = hn::Mul(k2, g);
   const VecF<D> sb_x = hn::Mul(sb, inv_len);  // sin(b/2) / |u|
