@@ -21,7 +21,7 @@ class ByteReader {
   }
   /// A value in [lo, hi] from two bytes.
   double Range(double lo, double hi) {
-    const uint16_t v = uint16_t(Byte() << 8 | Byte());
+    const uint16_t v = static_cast<uint16_t>(Byte() << 8 | Byte());
     return lo + (hi - lo) * (v / 65535.0);
   }
 

@@ -11,9 +11,8 @@
 #include "fuzz_support.h"
 #include "jointlimits/reference/reference.h"
 
+namespace jointlimits {
 namespace {
-
-using namespace jointlimits;
 
 LimitSetSpec SpecFrom(fuzz::ByteReader& r) {
   LimitSetSpec s;
@@ -44,8 +43,10 @@ LimitSetSpec SpecFrom(fuzz::ByteReader& r) {
       l.twist = TwistRange{std::min(a, b), std::max(a, b)};
     }
     if (r.Byte() & 1) {
-      float v[4] = {float(r.Range(-1, 1)), float(r.Range(-1, 1)),
-                    float(r.Range(-1, 1)), float(r.Range(-1, 1))};
+      float v[4] = {static_cast<float>(r.Range(-1, 1)),
+                    static_cast<float>(r.Range(-1, 1)),
+                    static_cast<float>(r.Range(-1, 1)),
+                    static_cast<float>(r.Range(-1, 1))};
       const float n =
           std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
       if (n > 0.1f) l.parent_frame = {v[0] / n, v[1] / n, v[2] / n, v[3] / n};
@@ -60,16 +61,15 @@ LimitSetSpec SpecFrom(fuzz::ByteReader& r) {
 double AngleDeg(const float* a, const float* b) {
   double d = 0, na = 0, nb = 0;
   for (int k = 0; k < 4; ++k) {
-    d += double(a[k]) * b[k], na += double(a[k]) * a[k],
-        nb += double(b[k]) * b[k];
+    d += static_cast<double>(a[k]) * b[k],
+        na += static_cast<double>(a[k]) * a[k],
+        nb += static_cast<double>(b[k]) * b[k];
   }
   d /= std::sqrt(na * nb);
   return 2.0 * std::acos(std::min(1.0, std::abs(d))) * 180.0 / M_PI;
 }
 
-}  // namespace
-
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+int TestOneInput(const uint8_t* data, size_t size) {
   fuzz::ByteReader r(data, size);
   const LimitSetSpec spec = SpecFrom(r);
   auto compiled = CompiledLimitSet::Compile(spec);
@@ -79,12 +79,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const size_t frames = 1 + r.Byte() % 24;
   std::vector<float> q(4 * frames * J);
   for (size_t i = 0; i < frames * J; ++i) {
-    float v[4] = {float(r.Range(-1, 1)), float(r.Range(-1, 1)),
-                  float(r.Range(-1, 1)), float(r.Range(-1, 1))};
+    float v[4] = {
+        static_cast<float>(r.Range(-1, 1)), static_cast<float>(r.Range(-1, 1)),
+        static_cast<float>(r.Range(-1, 1)), static_cast<float>(r.Range(-1, 1))};
     const float n =
         std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-    for (int k = 0; k < 4; ++k)
-      q[4 * i + k] = n > 1e-3f ? v[k] / n : float(k == 3);
+    for (int k = 0; k < 4; ++k) {
+      q[4 * i + k] = n > 1e-3f ? v[k] / n : static_cast<float>(k == 3);
+    }
   }
   const Projection proj =
       (r.Byte() & 1) ? Projection::kNearest : Projection::kRadial;
@@ -140,4 +142,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   ForceSimdTarget(0);
   return 0;
+}
+
+}  // namespace
+}  // namespace jointlimits
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return jointlimits::TestOneInput(data, size);
 }

@@ -6,10 +6,10 @@
 #include "byte_reader.h"
 #include "fuzz_support.h"
 
+namespace jointlimits {
 namespace {
 
-std::shared_ptr<const jointlimits::CompiledLimitSet> MakeSet() {
-  using namespace jointlimits;
+std::shared_ptr<const CompiledLimitSet> MakeSet() {
   LimitSetSpec s;
   s.name = "fuzz";
   JointLimitSpec a{.joint = "poly"};
@@ -32,9 +32,10 @@ std::shared_ptr<const jointlimits::CompiledLimitSet> MakeSet() {
 }
 
 }  // namespace
+}  // namespace jointlimits
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const auto set = MakeSet();
+  static const auto set = jointlimits::MakeSet();
   jointlimits::fuzz::ByteReader r(data, size);
   const size_t frames = 1 + r.Byte() % 40;
   std::vector<float> q(4 * frames * set->joint_count());

@@ -39,19 +39,23 @@ inline void EvaluateAndCheck(const CompiledLimitSet& set,
           te[i] < 0) {
         Fail("excess not finite or negative", i);
       }
-      if (!(st[i] & kStatusSwingOutside) && se[i] != 0)
+      if (!(st[i] & kStatusSwingOutside) && se[i] != 0) {
         Fail("swing excess while inside", i);
-      if (!(st[i] & kStatusTwistOutside) && te[i] != 0)
+      }
+      if (!(st[i] & kStatusTwistOutside) && te[i] != 0) {
         Fail("twist excess while inside", i);
+      }
       double n2 = 0;
       for (int k = 0; k < 4; ++k) {
-        if (!std::isfinite(out[4 * i + k]))
+        if (!std::isfinite(out[4 * i + k])) {
           Fail("clamped output not finite", i);
-        n2 += double(out[4 * i + k]) * out[4 * i + k];
+        }
+        n2 += static_cast<double>(out[4 * i + k]) * out[4 * i + k];
       }
       const bool as_given = st[i] == 0;
-      if (!as_given && std::abs(std::sqrt(n2) - 1.0) > 1e-4)
+      if (!as_given && std::abs(std::sqrt(n2) - 1.0) > 1e-4) {
         Fail("clamped output not unit", i);
+      }
       if (as_given) {
         for (int k = 0; k < 4; ++k) {
           if (out[4 * i + k] != q[4 * i + k]) Fail("inside input changed", i);

@@ -14,14 +14,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto set = jointlimits::CompiledLimitSet::Compile(
       jointlimits::wire::ToLimitSetSpec(*proto));
   if (!set.ok()) {
-    if (set.status().message().empty())
+    if (set.status().message().empty()) {
       jointlimits::fuzz::Fail("empty error message", 0);
+    }
     return 0;
   }
   const size_t j = (*set)->joint_count();
   std::vector<float> q(4 * j * 3);
-  for (size_t i = 0; i < q.size(); ++i)
+  for (size_t i = 0; i < q.size(); ++i) {
     q[i] = float((i * 7919) % 13) / 6.0f - 1.0f;
+  }
   jointlimits::fuzz::EvaluateAndCheck(**set, q, 3);
   return 0;
 }

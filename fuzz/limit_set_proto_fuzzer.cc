@@ -13,8 +13,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!set.ok()) return 0;
   const size_t j = (*set)->joint_count();
   std::vector<float> q(4 * j * 2);
-  for (size_t i = 0; i < q.size(); ++i)
+  for (size_t i = 0; i < q.size(); ++i) {
     q[i] = float((i * 104729) % 17) / 8.0f - 1.0f;
+  }
   jointlimits::fuzz::EvaluateAndCheck(**set, q, 2);
   return 0;
 }
