@@ -107,8 +107,9 @@ void BM_Reference(benchmark::State& state, const std::string& shape) {
       const auto r = reference::Evaluate(
           j, {in[4 * i], in[4 * i + 1], in[4 * i + 2], in[4 * i + 3]},
           Projection::kRadial);
-      for (int k = 0; k < 4; ++k)
+      for (int k = 0; k < 4; ++k) {
         out[4 * i + k] = static_cast<float>(r.clamped_xyzw[k]);
+      }
     }
     benchmark::DoNotOptimize(out.data());
   }
@@ -379,12 +380,14 @@ void RegisterAll() {
     }
     for (const auto& [tname, t] : Targets()) {
       const int64_t target = t;
-      reg("BM_ExactCheck/" + w + "/" + tname, [w, target](benchmark::State& s) {
-        RunExact(s, w, false, target, false);
-      });
-      reg("BM_ExactClamp/" + w + "/" + tname, [w, target](benchmark::State& s) {
-        RunExact(s, w, true, target, false);
-      });
+      reg(std::string("BM_ExactCheck/").append(w).append("/").append(tname),
+          [w, target](benchmark::State& s) {
+            RunExact(s, w, false, target, false);
+          });
+      reg(std::string("BM_ExactClamp/").append(w).append("/").append(tname),
+          [w, target](benchmark::State& s) {
+            RunExact(s, w, true, target, false);
+          });
     }
     if (uniform) {
       reg("BM_ExactClampScalar/" + w,
@@ -395,7 +398,7 @@ void RegisterAll() {
     const int64_t target = t;
     for (const char* shape : kShapes) {
       const std::string sh = shape;
-      reg("BM_OnePerCall/" + sh + "/" + tname,
+      reg(std::string("BM_OnePerCall/").append(sh).append("/").append(tname),
           [sh, target](benchmark::State& s) { BM_OnePerCall(s, sh, target); });
     }
     reg("BM_Frame30PerJoint/" + tname,

@@ -45,8 +45,8 @@ class Pass {
 const Clip30& Data() { return Clip30Data(); }
 
 void SetClipRate(benchmark::State& state) {
-  state.SetItemsProcessed(int64_t(state.iterations()) *
-                          int64_t(Data().frames * kJ));
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(Data().frames * kJ));
   state.SetLabel(ActiveSimdTarget());
 }
 
@@ -73,13 +73,15 @@ void BM_Clip30SpeedOverhead(benchmark::State& state, bool clamp) {
     best_with =
         std::min(best_with, std::chrono::duration<double>(t2 - t1).count());
   }
-  const double quats = double(Data().frames * kJ);
+  const double quats = static_cast<double>(Data().frames * kJ);
   with.Run(true, /*count=*/true);  // untimed
   state.counters["speed_over_base"] = best_with / best_without;
   state.counters["ns_per_quat_base"] = best_without * 1e9 / quats;
   state.counters["ns_per_quat_speed"] = best_with * 1e9 / quats;
-  state.counters["too_fast_fraction"] = double(with.too_fast()) / quats;
-  state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(2 * quats));
+  state.counters["too_fast_fraction"] =
+      static_cast<double>(with.too_fast()) / quats;
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) *
+                          static_cast<int64_t>(2 * quats));
   state.SetLabel(ActiveSimdTarget());
 }
 

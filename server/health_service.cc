@@ -200,7 +200,7 @@ grpc::ServerWriteReactor<HealthCheckResponse>* HealthService::Watch(
     grpc::CallbackServerContext* context, const HealthCheckRequest* request) {
   auto watch = std::make_shared<HealthWatch>(state_, request->service());
   HealthWatch* raw = watch.get();
-  HealthWatch::Start(state_, std::move(watch));
+  HealthWatch::Start(state_, watch);
   return raw;
 }
 

@@ -42,19 +42,19 @@ void Echo(const v1::FrameBatch& in, v1::FrameResult* out) {
   out->Clear();
   out->set_seq(in.seq());
   out->set_limit_set_version(1);
-  const size_t quats = size_t(in.rotations_size()) / 4;
+  const size_t quats = static_cast<size_t>(in.rotations_size()) / 4;
   out->mutable_status()->resize(quats);  // zero bytes (size was 0)
   if (in.report_excess()) {
-    out->mutable_swing_excess_deg()->Resize(int(quats), 0.0f);
-    out->mutable_twist_excess_deg()->Resize(int(quats), 0.0f);
+    out->mutable_swing_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
+    out->mutable_twist_excess_deg()->Resize(static_cast<int>(quats), 0.0f);
     if (in.frame_time_us_size() > 0) {
-      out->mutable_speed_excess_deg_s()->Resize(int(quats), 0.0f);
+      out->mutable_speed_excess_deg_s()->Resize(static_cast<int>(quats), 0.0f);
     }
   }
   if (in.clamp()) {
     out->mutable_rotations()->Resize(in.rotations_size(), 0.0f);
     std::memcpy(out->mutable_rotations()->mutable_data(), in.rotations().data(),
-                sizeof(float) * size_t(in.rotations_size()));
+                sizeof(float) * static_cast<size_t>(in.rotations_size()));
   }
   out->set_violating_frames(0);
 }

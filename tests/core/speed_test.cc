@@ -116,8 +116,9 @@ LimitSetSpec FreeSet(size_t joints, double max_speed) {
 
 std::vector<int64_t> Times(size_t frames, int64_t start, int64_t step) {
   std::vector<int64_t> t(frames);
-  for (size_t f = 0; f < frames; ++f)
+  for (size_t f = 0; f < frames; ++f) {
     t[f] = start + step * static_cast<int64_t>(f);
+  }
   return t;
 }
 
