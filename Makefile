@@ -107,8 +107,8 @@ fuzz: deps
 test-manifests:
 	@docker/k8s/validate.sh
 
-## The lint phase (scripts/lint.sh): clang-format check, clang-tidy on the
-## project's translation units of $(BUILD) (built first; a TU found clean
+## The lint phase (scripts/lint.sh): clang-format check, clang-tidy on every
+## translation unit of the project in $(BUILD) (built first; a TU found clean
 ## before with the same input is not checked again), buf lint and buf
 ## breaking against the last release tag. CI runs it after `make test`.
 LINT_STEPS ?=

@@ -2,11 +2,13 @@
 # The lint phase (`make lint`, CI): fails on any finding in the files the
 # project owns (generated code is not checked):
 #   format  clang-format --dry-run --Werror on every tracked C++ file
-#   tidy    clang-tidy (.clang-tidy) on the project's translation units of
-#           BUILD's compile_commands.json under TIDY_PATHS (folders; "." for
-#           every one), JOBS at once; headers of the project through the TUs
-#           that include them; a TU found clean before with the same input
-#           is not checked again (TIDY_CACHE)
+#   tidy    clang-tidy (.clang-tidy) on every translation unit of the
+#           project in BUILD's compile_commands.json (the fuzz targets' too:
+#           outside the fuzz preset they build as a compile-only library),
+#           JOBS at once; headers of the project through the TUs that
+#           include them; a TU found clean before with the same input is not
+#           checked again (TIDY_CACHE). TIDY_PATHS (folders) narrows it
+#           while iterating: TIDY_PATHS=server scripts/lint.sh tidy
 #   buf     `buf lint` and `buf breaking` of proto/ (buf.yaml) against the
 #           proto of the last release tag, BUF_AGAINST_TAG (v0.1.0)
 # Prints each step's wall time. The tools come from scripts/install-deps.sh
@@ -20,9 +22,9 @@ JOBS=${JOBS:-2}
 BUF=${BUF:-$(command -v buf || echo /usr/local/bin/buf)}
 CLANG_TIDY=${CLANG_TIDY:-$(command -v clang-tidy || echo clang-tidy-14)}
 BUF_AGAINST_TAG=${BUF_AGAINST_TAG:-v0.1.0}
-# The folders clang-tidy holds clean so far; each folder joins when its
-# findings are fixed (`TIDY_PATHS=. scripts/lint.sh tidy` lists them all).
-TIDY_PATHS=${TIDY_PATHS:-wire tests/wire fit}
+# The folders whose translation units clang-tidy checks: "." is the whole
+# tree, what CI checks.
+TIDY_PATHS=${TIDY_PATHS:-.}
 # Where the keys of clean clang-tidy results are kept (scripts/tidy_keys.py:
 # a TU whose preprocessed input, compile command, clang-tidy and .clang-tidy
 # are all unchanged since a clean check is not checked again). Outside the
@@ -82,8 +84,7 @@ step_tidy() {
   # What a result depends on besides the TU's own input.
   local salt=$TIDY_OUT/salt
   { "$CLANG_TIDY" --version; cat .clang-tidy; echo "${TIDY_HEADERS#"^$root"}"; } >"$salt"
-  # The project's TUs that the build compiles (fuzz targets only build under
-  # the fuzz preset, so they are not in a release database), with their keys.
+  # The project's TUs that the build compiles, with their keys.
   local keys
   keys=$(python3 scripts/tidy_keys.py "$db" "$JOBS" "$salt" $TIDY_PATHS) || return 1
   local total todo
