@@ -82,8 +82,10 @@ step_tidy() {
   export CLANG_TIDY BUILD TIDY_CACHE TIDY_OUT TIDY_HEADERS
   export -f tidy_one
   # What a result depends on besides the TU's own input.
+  # .clang-tidy's comment lines are left out: a reworded reason does not
+  # make every translation unit cold.
   local salt=$TIDY_OUT/salt
-  { "$CLANG_TIDY" --version; cat .clang-tidy; echo "${TIDY_HEADERS#"^$root"}"; } >"$salt"
+  { "$CLANG_TIDY" --version; grep -v '^[[:space:]]*#' .clang-tidy; echo "${TIDY_HEADERS#"^$root"}"; } >"$salt"
   # The project's TUs that the build compiles, with their keys.
   local keys
   keys=$(python3 scripts/tidy_keys.py "$db" "$JOBS" "$salt" $TIDY_PATHS) || return 1
