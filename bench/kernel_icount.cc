@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "force_target.h"
 #include "jointlimits/core/compiled_limit_set.h"
 #include "motion_workload.h"
 #include "sample_limits.h"
@@ -28,14 +29,7 @@ int main(int argc, char** argv) {
   }
   const std::string shape = argv[1], mode = argv[2];
   const std::string target = argc > 3 ? argv[3] : "AVX2";
-  bool found = false;
-  for (int64_t t : jl::AvailableSimdTargets()) {
-    if (target == jl::SimdTargetName(t)) jl::ForceSimdTarget(t), found = true;
-  }
-  if (!found) {
-    std::fprintf(stderr, "target %s is not available here\n", target.c_str());
-    return 2;
-  }
+  if (!jl::bench::ForceSimdTargetNamed(target)) return 2;
   constexpr size_t kQuats = 1 << 16;
   std::shared_ptr<const jl::CompiledLimitSet> set;
   std::vector<float> in;

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "clip30.h"
+#include "force_target.h"
 #include "jointlimits/core/compiled_limit_set.h"
 
 #if defined(__has_include)
@@ -34,14 +35,7 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   const bool speed = std::string(argv[2]) == "1";
   const std::string target = argc > 3 ? argv[3] : "AVX2";
-  bool found = false;
-  for (int64_t t : jl::AvailableSimdTargets()) {
-    if (target == jl::SimdTargetName(t)) jl::ForceSimdTarget(t), found = true;
-  }
-  if (!found) {
-    std::fprintf(stderr, "target %s is not available here\n", target.c_str());
-    return 2;
-  }
+  if (!jl::bench::ForceSimdTargetNamed(target)) return 2;
   constexpr int kPasses = 4;
   const jl::bench::Clip30& d = jl::bench::Clip30Data();
   jl::bench::Clip30Pass pass(mode == "clamp");
