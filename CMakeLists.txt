@@ -43,9 +43,13 @@ endif()
 if(JOINTLIMITS_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
-# Under the fuzz preset the libFuzzer binaries; in every other build the
-# fuzz targets' sources as a compile-only library (fuzz/CMakeLists.txt).
-add_subdirectory(fuzz)
+# Under the fuzz preset the libFuzzer binaries; in every other build with
+# tests the fuzz targets' sources as a compile-only library
+# (fuzz/CMakeLists.txt), which clang-tidy checks. The image's build has
+# neither (docker/Dockerfile copies only what the image ships, no fuzz/).
+if(JOINTLIMITS_BUILD_FUZZ OR JOINTLIMITS_BUILD_TESTS)
+  add_subdirectory(fuzz)
+endif()
 if(JOINTLIMITS_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)
   add_subdirectory(bench)
