@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <numbers>
 
 #include "pseudo_angle.h"
@@ -243,20 +244,18 @@ std::unique_ptr<CompiledData> BuildTables(const LimitSetSpec& spec) {
   // Extend every per-joint array with wrap-around copies, a[k] = a[k mod J]
   // up to J + 16: the kernel loads the parameters of 16 lanes holding
   // joints j0, j0 + 1, ... (mod J) as one vector from &a[j0].
-  for (auto* v :
-       {&t.px,          &t.py,          &t.pz,         &t.pw,
-        &t.cx,          &t.cy,          &t.cz,         &t.cw,
-        &t.rx,          &t.ry,          &t.rz,         &t.rw,
-        &t.inv_a2,      &t.inv_b2,      &t.bin_scale,  &t.min_at_neg180,
-        &t.min_z,       &t.min_w,       &t.max_z,      &t.max_w,
-        &t.min_c,       &t.min_s,       &t.max_c,      &t.max_s,
-        &t.mid_c,       &t.mid_s,       &t.tie_to_max, &t.clamp_min_z,
-        &t.clamp_min_w, &t.clamp_max_z, &t.clamp_max_w}) {
-    WrapTo(*v, padded);
-  }
-  for (auto* v : {&t.swing_kind, &t.bin_offset, &t.bin_last, &t.edge_base,
-                  &t.edge_span}) {
-    WrapTo(*v, padded);
+  for (auto column : kFloatColumns) WrapTo(t.*column, padded);
+  for (auto column : kIntColumns) WrapTo(t.*column, padded);
+  cd->rows.resize(J);
+  for (size_t j = 0; j < J; ++j) {
+    JointRow& r = cd->rows[j];
+    for (size_t k = 0; k < std::size(kFloatColumns); ++k) {
+      r.f[k] = (t.*kFloatColumns[k])[j];
+    }
+    for (size_t k = 0; k < std::size(kIntColumns); ++k) {
+      r.i[k] = (t.*kIntColumns[k])[j];
+    }
+    r.frames = cd->joint_has_frames[j];
   }
   for (size_t k = 0; k < kEdgePadding; ++k) add_edge({0, 0, 1}, 1.0, 0.0);
   return cd;

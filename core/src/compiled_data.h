@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 namespace jointlimits::internal {
@@ -59,6 +60,42 @@ struct JointTable {
   AlignedVector<float> tie_to_max;
 };
 
+/// JointTable's per-joint columns, one list per type: compile.cc extends
+/// each with its wrap-around copies, the kernel copies one joint's row of
+/// them (JointRow in kernel-inl.h).
+inline constexpr AlignedVector<float> JointTable::*kFloatColumns[] = {
+    &JointTable::px,          &JointTable::py,
+    &JointTable::pz,          &JointTable::pw,
+    &JointTable::cx,          &JointTable::cy,
+    &JointTable::cz,          &JointTable::cw,
+    &JointTable::rx,          &JointTable::ry,
+    &JointTable::rz,          &JointTable::rw,
+    &JointTable::inv_a2,      &JointTable::inv_b2,
+    &JointTable::bin_scale,   &JointTable::min_at_neg180,
+    &JointTable::min_z,       &JointTable::min_w,
+    &JointTable::max_z,       &JointTable::max_w,
+    &JointTable::min_c,       &JointTable::min_s,
+    &JointTable::max_c,       &JointTable::max_s,
+    &JointTable::mid_c,       &JointTable::mid_s,
+    &JointTable::tie_to_max,  &JointTable::clamp_min_z,
+    &JointTable::clamp_min_w, &JointTable::clamp_max_z,
+    &JointTable::clamp_max_w};
+inline constexpr AlignedVector<int32_t> JointTable::*kIntColumns[] = {
+    &JointTable::swing_kind, &JointTable::bin_offset, &JointTable::bin_last,
+    &JointTable::edge_base, &JointTable::edge_span};
+/// One joint's columns as one row, by their index in kFloatColumns and
+/// kIntColumns: what the kernel reads when every lane holds the same joint.
+struct JointRow {
+  float f[std::size(kFloatColumns)];
+  int32_t i[std::size(kIntColumns)];
+  int32_t frames;  ///< 1: P or C not identity
+};
+
+static_assert(sizeof(JointTable) ==
+                  (std::size(kFloatColumns) + std::size(kIntColumns)) *
+                      sizeof(AlignedVector<float>),
+              "every JointTable column is in kFloatColumns or kIntColumns");
+
 /// Polygon edges of every joint, concatenated; edge e goes from vertex e to
 /// vertex e + 1 (with wrap-around copies appended per polygon, so e + k never
 /// needs a modulo within one bin's walk).
@@ -91,6 +128,7 @@ struct CompiledData {
   bool any_ellipse = false;
   int32_t max_walk = 1;  ///< most sector steps one bin needs (>= 1)
   JointTable joints;
+  std::vector<JointRow> rows;  ///< per joint, the same columns as rows
   EdgeTable edges;
   AlignedVector<int32_t> bins;  ///< absolute index of a bin's first edge
   std::vector<PolygonGeometry> polygons;  ///< per joint (empty if none)

@@ -33,6 +33,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
+#include <type_traits>
 
 #include "compiled_data.h"
 #include "jointlimits/core/evaluate.h"
@@ -218,30 +220,74 @@ HWY_INLINE void SinCosHalf(D d, VecF<D> f, VecF<D>& s, VecF<D>& c) {
 // ---------------------------------------------------------------------------
 // Per-joint parameters and table reads.
 
-/// One per-joint parameter for every lane: broadcast when every lane has the
-/// same joint; otherwise lane l holds joint j0 + l (mod J), one unaligned
-/// load from the wrap-around copies (compiled_data.h).
+/// The position of a column in kFloatColumns or kIntColumns.
+template <auto kColumn>
+constexpr size_t ColumnIndex() {
+  if constexpr (std::is_same_v<decltype(kColumn),
+                               AlignedVector<float> JointTable::*>) {
+    for (size_t k = 0; k < std::size(kFloatColumns); ++k) {
+      if (kFloatColumns[k] == kColumn) return k;
+    }
+    return std::size(kFloatColumns);
+  } else {
+    for (size_t k = 0; k < std::size(kIntColumns); ++k) {
+      if (kIntColumns[k] == kColumn) return k;
+    }
+    return std::size(kIntColumns);
+  }
+}
+
+/// Which joints a vector's lanes hold: one joint in every lane (kUniform),
+/// its parameters read from its JointRow (one base register, and a batch's
+/// loop points it at a local copy: the kernel's stores, which the compiler
+/// must assume may alias any table, cannot change a local, so that its values
+/// stay in registers, or one folded load away, instead of being reloaded
+/// after every store); or lane l joint j0 + l (mod J), read from the
+/// wrap-around copies of the table (compiled_data.h).
 template <class D, bool kUniform>
 struct Params {
-  int32_t j0;
-  HWY_INLINE VecF<D> F(const AlignedVector<float>& a) const {
-    if constexpr (kUniform) return hn::Set(D(), a[j0]);
-    return hn::LoadU(D(), a.data() + j0);  // lane l: joint j0 + l (mod J)
+  int32_t j0 = 0;
+  const JointRow* row = nullptr;  ///< kUniform: joint j0's
+
+  Params() = default;
+  Params(const CompiledData& cd, int32_t j)
+      : j0(j), row(kUniform ? &cd.rows[j] : nullptr) {}
+  /// A column's value of joint j0 (when uniform, from the row).
+  template <auto kColumn>
+  HWY_INLINE auto Scalar(const CompiledData& cd) const {
+    constexpr size_t k = ColumnIndex<kColumn>();
+    if constexpr (std::is_same_v<decltype(kColumn),
+                                 AlignedVector<float> JointTable::*>) {
+      static_assert(k < std::size(kFloatColumns));
+      if constexpr (kUniform) return row->f[k];
+    } else {
+      static_assert(k < std::size(kIntColumns));
+      if constexpr (kUniform) return row->i[k];
+    }
+    return (cd.joints.*kColumn)[j0];
   }
-  HWY_INLINE hn::Vec<hn::RebindToSigned<D>> I(
-      const AlignedVector<int32_t>& a) const {
-    const hn::RebindToSigned<D> di;
-    if constexpr (kUniform) return hn::Set(di, a[j0]);
-    return hn::LoadU(di, a.data() + j0);
+  /// A column for every lane: broadcast when uniform, else one unaligned
+  /// load (lane l: joint j0 + l (mod J)).
+  template <auto kColumn>
+  HWY_INLINE auto Get(const CompiledData& cd) const {
+    if constexpr (std::is_same_v<decltype(kColumn),
+                                 AlignedVector<float> JointTable::*>) {
+      if constexpr (kUniform) return hn::Set(D(), Scalar<kColumn>(cd));
+      return hn::LoadU(D(), (cd.joints.*kColumn).data() + j0);
+    } else {
+      const hn::RebindToSigned<D> di;
+      if constexpr (kUniform) return hn::Set(di, Scalar<kColumn>(cd));
+      return hn::LoadU(di, (cd.joints.*kColumn).data() + j0);
+    }
   }
   /// Which parts of the kernel this vector needs: with one joint in every
   /// lane, just that joint's swing kind and frames; otherwise the set's.
   HWY_INLINE bool NeedsFrames(const CompiledData& cd) const {
-    if constexpr (kUniform) return cd.joint_has_frames[j0] != 0;
+    if constexpr (kUniform) return row->frames != 0;
     return cd.any_frames;
   }
   HWY_INLINE bool NeedsKind(const CompiledData& cd, int32_t kind) const {
-    if constexpr (kUniform) return cd.joints.swing_kind[j0] == kind;
+    if constexpr (kUniform) return Scalar<&JointTable::swing_kind>(cd) == kind;
     return kind == kSwingPolygon ? cd.any_polygon : cd.any_ellipse;
   }
   /// Lanes of this kind (all or none when uniform).
@@ -249,14 +295,29 @@ struct Params {
     const D d;
     const hn::RebindToSigned<D> di;
     if constexpr (kUniform) return hn::FirstN(d, hn::Lanes(d));
-    return hn::RebindMask(d,
-                          hn::Eq(I(cd.joints.swing_kind), hn::Set(di, kind)));
+    return hn::RebindMask(
+        d, hn::Eq(Get<&JointTable::swing_kind>(cd), hn::Set(di, kind)));
   }
 };
 
+/// A column of a vector's joints: Col<&JointTable::min_z>(cd, p).
+template <auto kColumn, class D, bool kUniform>
+HWY_INLINE auto Col(const CompiledData& cd, const Params<D, kUniform>& p) {
+  return p.template Get<kColumn>(cd);
+}
+
 /// Tables of at most this many full vectors are read with in-register
-/// lookups.
+/// lookups, more with gathers. Measured (jointlimits-bench, one joint, star
+/// polygons of n edges, uniform quaternions, same binary with the limit
+/// moved): AVX2's permutations beat its gathers up to 24 edges (3 vectors:
+/// check 1.08x, clamp 1.14x) and lose from 32 (0.84x, 0.82x; at 64 edges
+/// 0.60x); AVX-512's two-table permutations win up to 128 edges (8 vectors:
+/// check 1.13x, clamp 0.99x; at 64 edges 1.44x, 1.16x).
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
 constexpr size_t kMaxTableVectors = 8;
+#else
+constexpr size_t kMaxTableVectors = 3;
+#endif
 
 /// t[local] per lane from `ntab` consecutive full vectors at t (local in
 /// [0, ntab Lanes)): one in-register permutation per vector, no gather (a
@@ -316,7 +377,6 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
   using V = VecF<D>;
   const D d;
   const hn::RebindToSigned<D> di;
-  const JointTable& jt = cd.joints;
   const V zero = hn::Zero(d), two = hn::Set(d, 2.0f);
   const V hxa = hn::Abs(hx), hya = hn::Abs(hy);
   const V den = hn::Max(hn::Add(hxa, hya), hn::Set(d, 1e-37f));
@@ -324,31 +384,37 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
   const V pa = hn::IfThenElse(
       hn::Lt(hx, zero), hn::Sub(two, pr),
       hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
-  auto bin = hn::ConvertTo(di, hn::Mul(pa, p.F(jt.bin_scale)));
-  bin = hn::Max(hn::Min(bin, p.I(jt.bin_last)), hn::Zero(di));
+  auto bin = hn::ConvertTo(di, hn::Mul(pa, Col<&JointTable::bin_scale>(cd, p)));
+  bin = hn::Max(hn::Min(bin, Col<&JointTable::bin_last>(cd, p)), hn::Zero(di));
   // Read by permutation: one joint in the full vector's lanes.
   constexpr bool kFull =
       kUniform && hn::MaxLanes(D()) == hn::MaxLanes(hn::ScalableTag<float>());
   size_t nbins = 0, ntab = 0;
+  int32_t n_edges = 0;
   if constexpr (kFull) {
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
     // A joint's bins (a power of two >= 64) of at most kMaxTableVectors
     // vectors, as its edges.
-    const size_t count = static_cast<size_t>(jt.bin_last[p.j0]) + 1;
+    const size_t count =
+        static_cast<size_t>(p.template Scalar<&JointTable::bin_last>(cd)) + 1;
     if (count <= kMaxTableVectors * hn::Lanes(d)) nbins = count / hn::Lanes(d);
 #endif
-    const size_t span = static_cast<size_t>(jt.edge_span[p.j0]);
-    if (span <= kMaxTableVectors * hn::Lanes(d)) {
-      ntab = (span + hn::Lanes(d) - 1) / hn::Lanes(d);
+    // The polygon's own edges, without the wrap-around copies (the walk
+    // wraps its index instead): 8 edges are one AVX2 vector, not two.
+    n_edges = p.template Scalar<&JointTable::edge_span>(cd) - cd.max_walk;
+    const size_t n = static_cast<size_t>(n_edges);
+    if (n <= kMaxTableVectors * hn::Lanes(d)) {
+      ntab = (n + hn::Lanes(d) - 1) / hn::Lanes(d);
     }
   }
   hn::Vec<hn::RebindToSigned<D>> e;
   if (nbins != 0) {
-    const float* bt =
-        reinterpret_cast<const float*>(cd.bins.data() + jt.bin_offset[p.j0]);
+    const float* bt = reinterpret_cast<const float*>(
+        cd.bins.data() + p.template Scalar<&JointTable::bin_offset>(cd));
     e = hn::BitCast(di, TableLookup(d, bt, nbins, bin));
   } else {
-    e = hn::GatherIndex(di, cd.bins.data(), hn::Add(bin, p.I(jt.bin_offset)));
+    e = hn::GatherIndex(di, cd.bins.data(),
+                        hn::Add(bin, Col<&JointTable::bin_offset>(cd, p)));
   }
   const EdgeTable& et = cd.edges;
   const auto step_on = [&](V ex, V ey) {
@@ -357,11 +423,16 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
                 hn::IfThenElseZero(hn::RebindMask(di, past), hn::Set(di, 1)));
   };
   if (ntab != 0) {
-    const int32_t base = jt.edge_base[p.j0];
+    const int32_t base = p.template Scalar<&JointTable::edge_base>(cd);
     e = hn::Sub(e, hn::Set(di, base));
+    const hn::RebindToUnsigned<D> du;
+    const auto n = hn::Set(du, static_cast<uint32_t>(n_edges));
     for (int32_t k = 0; k < cd.max_walk; ++k) {
       step_on(TableLookup(d, et.ex.data() + base, ntab, e),
               TableLookup(d, et.ey.data() + base, ntab, e));
+      // e mod n for e < 2n: as unsigned, e - n wraps above e where e < n.
+      const auto eu = hn::BitCast(du, e);
+      e = hn::BitCast(di, hn::Min(eu, hn::Sub(eu, n)));
     }
     nx = TableLookup(d, et.nx.data() + base, ntab, e);
     ny = TableLookup(d, et.ny.data() + base, ntab, e);
@@ -666,14 +737,15 @@ HWY_INLINE void StageInput(const CompiledData& cd, const Params<D, kUniform>& p,
                            const Quat4<D>& q, State<D>& st) {
   using V = VecF<D>;
   const D d;
-  const JointTable& jt = cd.joints;
   st.q_raw = q;
   st.q = q;
   st.plain = CheckInput(d, st.q, st.invalid, st.renorm);
   Quat4<D> qc;
   if (p.NeedsFrames(cd)) {
-    const Quat4<D> P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
-    const Quat4<D> C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+    const Quat4<D> P{Col<&JointTable::px>(cd, p), Col<&JointTable::py>(cd, p),
+                     Col<&JointTable::pz>(cd, p), Col<&JointTable::pw>(cd, p)};
+    const Quat4<D> C{Col<&JointTable::cx>(cd, p), Col<&JointTable::cy>(cd, p),
+                     Col<&JointTable::cz>(cd, p), Col<&JointTable::cw>(cd, p)};
     qc = ToConstraintFrame(d, st.q, &P, &C);
   } else {
     qc = ToConstraintFrame<D>(d, st.q, nullptr, nullptr);
@@ -685,9 +757,10 @@ HWY_INLINE void StageInput(const CompiledData& cd, const Params<D, kUniform>& p,
   st.sw_in = hn::IfThenElse(half_turn, qc.w, st.s2);
   st.tz = hn::IfThenZeroElse(half_turn, qc.z);
   st.tw = hn::IfThenElse(half_turn, hn::Set(d, 1.0f), qc.w);
-  const MaskF<D> twist_in =
-      TwistInside(d, st.tz, st.tw, p.F(jt.min_z), p.F(jt.min_w), p.F(jt.max_z),
-                  p.F(jt.max_w), p.F(jt.min_at_neg180));
+  const MaskF<D> twist_in = TwistInside(
+      d, st.tz, st.tw, Col<&JointTable::min_z>(cd, p),
+      Col<&JointTable::min_w>(cd, p), Col<&JointTable::max_z>(cd, p),
+      Col<&JointTable::max_w>(cd, p), Col<&JointTable::min_at_neg180>(cd, p));
   st.twist_out = hn::AndNot(st.invalid, hn::Not(twist_in));
   // h is the meridian's direction: at a half turn a' = -z has none, and the
   // swing axis (x, y) gives it, h = (y, -x).
@@ -714,8 +787,8 @@ HWY_INLINE VecF<D> SwingExcessDeg(D d, const State<D>& st, VecF<D> k1,
 /// boundary: u = c_xy / |c_xy|, tan(f/2) = |c_xy| / (1 + c_z) =
 /// (1 - c_z) / |c_xy|.
 template <class D, bool kUniform>
-HWY_NOINLINE void NearestBoundary(const CompiledData& cd,
-                                  const Params<D, kUniform>& p, State<D>& st) {
+HWY_NOINLINE void NearestBoundary(const CompiledData& cd, int32_t j0,
+                                  State<D>& st) {
   const D d;
   HWY_ALIGN float hx[kMaxLanes], hy[kMaxLanes], az[kMaxLanes];
   HWY_ALIGN float ux[kMaxLanes], uy[kMaxLanes], u2[kMaxLanes];
@@ -731,7 +804,7 @@ HWY_NOINLINE void NearestBoundary(const CompiledData& cd,
     if (((bits >> l) & 1) == 0) continue;
     const bool half = ((half_bits >> l) & 1) != 0;
     const int32_t j =
-        kUniform ? p.j0 : static_cast<int32_t>((p.j0 + l) % cd.joint_count);
+        kUniform ? j0 : static_cast<int32_t>((j0 + l) % cd.joint_count);
     // a' (at a half turn -z: h is then the meridian's direction only).
     const float a[3] = {half ? 0.0f : 2.0f * hx[l], half ? 0.0f : 2.0f * hy[l],
                         az[l]};
@@ -763,7 +836,6 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
                            bool need_excess, State<D>& st) {
   using V = VecF<D>;
   const D d;
-  const JointTable& jt = cd.joints;
   const V hx = st.hx, hy = st.hy;
   MaskF<D> swing_in = hn::FirstN(d, hn::Lanes(d));  // none: all inside
   st.ux = st.uy = st.k1 = st.k2 = hn::Zero(d);
@@ -785,8 +857,9 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
   V ek1 = hn::Zero(d), ek2 = hn::Zero(d);
   if (ellipse) {
     UnitAzimuth(d, hx, hy, st.ux, st.uy);
-    const MaskF<D> in = EllipseInside(d, st.ux, st.uy, st.r2, st.s2,
-                                      p.F(jt.inv_a2), p.F(jt.inv_b2), ek1, ek2);
+    const MaskF<D> in = EllipseInside(
+        d, st.ux, st.uy, st.r2, st.s2, Col<&JointTable::inv_a2>(cd, p),
+        Col<&JointTable::inv_b2>(cd, p), ek1, ek2);
     is_ell = p.IsKind(cd, kSwingEllipse);
     swing_in = kUniform ? in : hn::And(swing_in, hn::Or(in, hn::Not(is_ell)));
   }
@@ -821,7 +894,8 @@ HWY_INLINE void StageSwing(const CompiledData& cd, const Params<D, kUniform>& p,
     // Through a copy: were the state's address to escape into the call, the
     // whole state would live in memory on every path.
     State<D> nearest = st;
-    NearestBoundary(cd, p, nearest);
+    // The joint index only: the row's address must not escape (Params).
+    NearestBoundary<D, kUniform>(cd, p.j0, nearest);
     st.ux = nearest.ux, st.uy = nearest.uy, st.u2 = nearest.u2;
     st.k1 = nearest.k1, st.k2 = nearest.k2;
   }
@@ -836,7 +910,6 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
   using V = VecF<D>;
   const D d;
   const hn::RebindToSigned<D> di;
-  const JointTable& jt = cd.joints;
   const V zero = hn::Zero(d);
   const V tz = st.tz, tw = st.tw;
   const MaskF<D> twist_out = st.twist_out, swing_out = st.swing_out;
@@ -850,12 +923,15 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
   if (out.twist_excess() || (out.clamped() && some_twist_out)) {
     ct = hn::MulSub(tw, tw, hn::Mul(tz, tz));
     st2 = hn::Mul(hn::Add(tw, tw), tz);
-    to_max = TwistToMax(d, ct, st2, p.F(jt.mid_c), p.F(jt.mid_s),
-                        p.F(jt.tie_to_max));
+    to_max = TwistToMax(d, ct, st2, Col<&JointTable::mid_c>(cd, p),
+                        Col<&JointTable::mid_s>(cd, p),
+                        Col<&JointTable::tie_to_max>(cd, p));
   }
   if (out.twist_excess()) {
-    const V end_c = hn::IfThenElse(to_max, p.F(jt.max_c), p.F(jt.min_c));
-    const V end_s = hn::IfThenElse(to_max, p.F(jt.max_s), p.F(jt.min_s));
+    const V end_c = hn::IfThenElse(to_max, Col<&JointTable::max_c>(cd, p),
+                                   Col<&JointTable::min_c>(cd, p));
+    const V end_s = hn::IfThenElse(to_max, Col<&JointTable::max_s>(cd, p),
+                                   Col<&JointTable::min_s>(cd, p));
     const V cr = hn::Abs(hn::MulSub(ct, end_s, hn::Mul(st2, end_c)));
     const V dt = hn::MulAdd(ct, end_c, hn::Mul(st2, end_s));
     const V ang = hn::Mul(Atan2Pos(d, cr, dt), hn::Set(d, kRadToDeg));
@@ -899,15 +975,23 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
     if (some_twist_out) {
       tz2 = hn::IfThenElse(
           twist_out,
-          hn::IfThenElse(to_max, p.F(jt.clamp_max_z), p.F(jt.clamp_min_z)), tz);
+          hn::IfThenElse(to_max, Col<&JointTable::clamp_max_z>(cd, p),
+                         Col<&JointTable::clamp_min_z>(cd, p)),
+          tz);
       tw2 = hn::IfThenElse(
           twist_out,
-          hn::IfThenElse(to_max, p.F(jt.clamp_max_w), p.F(jt.clamp_min_w)), tw);
+          hn::IfThenElse(to_max, Col<&JointTable::clamp_max_w>(cd, p),
+                         Col<&JointTable::clamp_min_w>(cd, p)),
+          tw);
     }
     Quat4<D> r;
     if (p.NeedsFrames(cd)) {
-      const Quat4<D> P{p.F(jt.px), p.F(jt.py), p.F(jt.pz), p.F(jt.pw)};
-      const Quat4<D> C{p.F(jt.cx), p.F(jt.cy), p.F(jt.cz), p.F(jt.cw)};
+      const Quat4<D> P{Col<&JointTable::px>(cd, p), Col<&JointTable::py>(cd, p),
+                       Col<&JointTable::pz>(cd, p),
+                       Col<&JointTable::pw>(cd, p)};
+      const Quat4<D> C{Col<&JointTable::cx>(cd, p), Col<&JointTable::cy>(cd, p),
+                       Col<&JointTable::cz>(cd, p),
+                       Col<&JointTable::cw>(cd, p)};
       r = ClampedRotation(d, sx, sy, sw, tz2, tw2, &P, &C, st.q);
     } else {
       r = ClampedRotation<D>(d, sx, sy, sw, tz2, tw2, nullptr, nullptr, st.q);
@@ -918,10 +1002,10 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
            hn::IfThenElse(any_out, r.w, res.w)};
   }
   if (!st.plain && !hn::AllFalse(d, st.invalid)) {
-    res.x = hn::IfThenElse(st.invalid, p.F(jt.rx), res.x);
-    res.y = hn::IfThenElse(st.invalid, p.F(jt.ry), res.y);
-    res.z = hn::IfThenElse(st.invalid, p.F(jt.rz), res.z);
-    res.w = hn::IfThenElse(st.invalid, p.F(jt.rw), res.w);
+    res.x = hn::IfThenElse(st.invalid, Col<&JointTable::rx>(cd, p), res.x);
+    res.y = hn::IfThenElse(st.invalid, Col<&JointTable::ry>(cd, p), res.y);
+    res.z = hn::IfThenElse(st.invalid, Col<&JointTable::rz>(cd, p), res.z);
+    res.w = hn::IfThenElse(st.invalid, Col<&JointTable::rw>(cd, p), res.w);
   }
   out.Clamped(d, res);
 }
@@ -931,18 +1015,20 @@ HWY_INLINE void StageOutput(const CompiledData& cd,
 template <size_t kB, class D, bool kUniform, class Sink>
 HWY_INLINE void EvaluateBlock(const CompiledData& cd,
                               const Params<D, kUniform>* p, const Quat4<D>* q,
-                              Projection proj, const Sink* out) {
+                              Projection proj, const Sink* out,
+                              size_t p_stride = 1) {
   State<D> st[kB];
   const bool need_excess = out[0].swing_excess();
   const bool need_boundary = need_excess || out[0].clamped();
 #pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b) StageInput(cd, p[b], q[b], st[b]);
+  for (size_t b = 0; b < kB; ++b) StageInput(cd, p[b * p_stride], q[b], st[b]);
 #pragma GCC unroll 4
   for (size_t b = 0; b < kB; ++b) {
-    StageSwing(cd, p[b], proj, need_boundary, need_excess, st[b]);
+    StageSwing(cd, p[b * p_stride], proj, need_boundary, need_excess, st[b]);
   }
 #pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b) StageOutput(cd, p[b], st[b], out[b]);
+  for (size_t b = 0; b < kB; ++b)
+    StageOutput(cd, p[b * p_stride], st[b], out[b]);
 }
 
 }  // namespace HWY_NAMESPACE

@@ -135,7 +135,7 @@ void EvaluateJointMajor(const CompiledData& cd, const float* HWY_RESTRICT in,
     }
     const auto load = [&](size_t j, Params<D, true>& p, Quat4<D>& q,
                           Sink& sink) {
-      p = Params<D, true>{static_cast<int32_t>(j0 + j)};
+      p = Params<D, true>(cd, static_cast<int32_t>(j0 + j));
       hn::LoadInterleaved4(d, qbuf + 4 * N * j, q.x, q.y, q.z, q.w);
       sink = Sink{&scratch, j * N};
     };
@@ -188,7 +188,13 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
   const D d;
   const size_t N = hn::Lanes(d);
   const int32_t J = static_cast<int32_t>(cd.joint_count);
-  Params<D, kUniform> p{0};
+  Params<D, kUniform> p(cd, 0);
+  // One joint: its row copied to a local (Params), once per call.
+  JointRow local_row;
+  if constexpr (kUniform) {
+    local_row = cd.rows[0];
+    p.row = &local_row;
+  }
   const int32_t step = static_cast<int32_t>(N % J);
   const auto advance_joints = [&] {
     if constexpr (!kUniform) {
@@ -208,13 +214,18 @@ void EvaluateAll(const CompiledData& cd, const float* HWY_RESTRICT in,
     Quat4<D> q[kBlock];
     Sink sink[kBlock] = {};
     for (size_t b = 0; b < kBlock; ++b) {
-      pb[b] = p;
+      if constexpr (!kUniform) pb[b] = p;
       advance_joints();
       hn::LoadInterleaved4(d, in + 4 * (i + b * N), q[b].x, q[b].y, q[b].z,
                            q[b].w);
       sink[b] = Sink{&out, i + b * N};
     }
-    EvaluateBlock<kBlock>(cd, pb, q, proj, sink);
+    // One joint: every vector shares p (no copies of its row).
+    if constexpr (kUniform) {
+      EvaluateBlock<kBlock>(cd, &p, q, proj, sink, 0);
+    } else {
+      EvaluateBlock<kBlock>(cd, pb, q, proj, sink);
+    }
   }
   for (; i + N <= count; i += N) {
     EvaluateContiguous<D, kUniform, kMode>(cd, p, in + 4 * i, proj, out, i);

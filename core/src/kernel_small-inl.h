@@ -172,7 +172,7 @@ HWY_INLINE uint32_t EvaluateOne(const CompiledData& cd,
                                 const EvalOutput& out) {
   using D = hn::ScalableTag<float>;
   const D d;
-  const Params<D, true> p{0};
+  const Params<D, true> p(cd, 0);
   const Quat4<D> q{hn::Set(d, in[0]), hn::Set(d, in[1]), hn::Set(d, in[2]),
                    hn::Set(d, in[3])};
   const OneSink<kMode> sink{{&out}};
@@ -192,7 +192,7 @@ HWY_NOINLINE uint32_t EvaluateSmall(const CompiledData& cd,
   const D d;
   const size_t N = hn::Lanes(d);
   const size_t J = cd.joint_count;
-  Params<D, kUniform> p{0};
+  Params<D, kUniform> p(cd, 0);
   Quat4<D> q;
 #if HWY_TARGET != HWY_SCALAR
   static_assert(hn::MaxLanes(D()) == kSmallQuats);
