@@ -64,7 +64,7 @@ PolygonBins BuildBins(const std::vector<double>& vertex_pa) {
     return 0;
   };
   PolygonBins best;
-  for (int bins = 64; bins <= 65536; bins *= 2) {
+  for (int bins = 16; bins <= 65536; bins *= 2) {
     PolygonBins pb;
     pb.bins.resize(bins);
     const double width = 4.0 / bins;

@@ -392,13 +392,11 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
   size_t nbins = 0, ntab = 0;
   int32_t n_edges = 0;
   if constexpr (kFull) {
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-    // A joint's bins (a power of two >= 64) of at most kMaxTableVectors
+    // A joint's bins (a power of two >= 16) of at most kMaxTableVectors
     // vectors, as its edges.
     const size_t count =
         static_cast<size_t>(p.template Scalar<&JointTable::bin_last>(cd)) + 1;
     if (count <= kMaxTableVectors * hn::Lanes(d)) nbins = count / hn::Lanes(d);
-#endif
     // The polygon's own edges, without the wrap-around copies (the walk
     // wraps its index instead): 8 edges are one AVX2 vector, not two.
     n_edges = p.template Scalar<&JointTable::edge_span>(cd) - cd.max_walk;
