@@ -313,11 +313,13 @@ HWY_INLINE auto Col(const CompiledData& cd, const Params<D, kUniform>& p) {
 /// check 1.08x, clamp 1.14x) and lose from 32 (0.84x, 0.82x; at 64 edges
 /// 0.60x); AVX-512's two-table permutations win up to 128 edges (8 vectors:
 /// check 1.13x, clamp 0.99x; at 64 edges 1.44x, 1.16x).
+template <class D>
+constexpr size_t MaxTableVectors() {
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-constexpr size_t kMaxTableVectors = 8;
-#else
-constexpr size_t kMaxTableVectors = 3;
+  if (hn::MaxLanes(D()) == 16) return 8;
 #endif
+  return 3;
+}
 
 /// t[local] per lane from `ntab` consecutive full vectors at t (local in
 /// [0, ntab Lanes)): one in-register permutation per vector, no gather (a
@@ -363,12 +365,39 @@ HWY_INLINE VecF<D> TableLookup(D d, const float* HWY_RESTRICT t, size_t ntab,
   return r;
 }
 
+/// How a polygon's tables are read: `bins` and `edges` full vectors of D by
+/// permutation (0: by gathers), and its edge count without the wrap-around
+/// copies. Permutation needs one joint in every lane of a vector of at least
+/// 8 lanes, and tables of at most MaxTableVectors vectors.
+struct PolygonTables {
+  size_t bins = 0, edges = 0;
+  int32_t n_edges = 0;
+};
+
+template <class D, bool kUniform>
+HWY_INLINE PolygonTables TablesOf(const CompiledData& cd,
+                                  const Params<D, kUniform>& p) {
+  PolygonTables t;
+  if constexpr (kUniform && hn::MaxLanes(D()) >= 8) {
+    const size_t N = hn::Lanes(D()), most = MaxTableVectors<D>() * N;
+    // The joint's bins: a power of two >= 16.
+    const size_t count =
+        static_cast<size_t>(p.template Scalar<&JointTable::bin_last>(cd)) + 1;
+    if (count <= most) t.bins = count / N;
+    // The polygon's own edges, without the wrap-around copies (the walk
+    // wraps its index instead): 8 edges are one AVX2 vector, not two.
+    t.n_edges = p.template Scalar<&JointTable::edge_span>(cd) - cd.max_walk;
+    const size_t n = static_cast<size_t>(t.n_edges);
+    if (n <= most) t.edges = (n + N - 1) / N;
+  }
+  return t;
+}
+
 /// The great-circle normal n of the polygon edge whose azimuth sector holds
 /// h (step 5 of the method): the pseudo-angle of h (pseudo_angle.h, no
 /// atan) picks a bin, the bin its first edge; one cross-product test per
 /// vertex the bin holds steps on (vh_(e+1) x h >= 0: h is past the edge's
-/// end). One joint in every lane of a full vector: its tables are read by
-/// permutation when they fit in kMaxTableVectors vectors; otherwise gathers.
+/// end). The tables are read as TablesOf says.
 template <class D, bool kUniform>
 HWY_INLINE void PolygonSector(const CompiledData& cd,
                               const Params<D, kUniform>& p, VecF<D> hx,
@@ -386,25 +415,9 @@ HWY_INLINE void PolygonSector(const CompiledData& cd,
       hn::IfThenElse(hn::Lt(hy, zero), hn::Add(hn::Set(d, 4.0f), pr), pr));
   auto bin = hn::ConvertTo(di, hn::Mul(pa, Col<&JointTable::bin_scale>(cd, p)));
   bin = hn::Max(hn::Min(bin, Col<&JointTable::bin_last>(cd, p)), hn::Zero(di));
-  // Read by permutation: one joint in the full vector's lanes.
-  constexpr bool kFull =
-      kUniform && hn::MaxLanes(D()) == hn::MaxLanes(hn::ScalableTag<float>());
-  size_t nbins = 0, ntab = 0;
-  int32_t n_edges = 0;
-  if constexpr (kFull) {
-    // A joint's bins (a power of two >= 16) of at most kMaxTableVectors
-    // vectors, as its edges.
-    const size_t count =
-        static_cast<size_t>(p.template Scalar<&JointTable::bin_last>(cd)) + 1;
-    if (count <= kMaxTableVectors * hn::Lanes(d)) nbins = count / hn::Lanes(d);
-    // The polygon's own edges, without the wrap-around copies (the walk
-    // wraps its index instead): 8 edges are one AVX2 vector, not two.
-    n_edges = p.template Scalar<&JointTable::edge_span>(cd) - cd.max_walk;
-    const size_t n = static_cast<size_t>(n_edges);
-    if (n <= kMaxTableVectors * hn::Lanes(d)) {
-      ntab = (n + hn::Lanes(d) - 1) / hn::Lanes(d);
-    }
-  }
+  const PolygonTables tables = TablesOf(cd, p);
+  const size_t nbins = tables.bins, ntab = tables.edges;
+  const int32_t n_edges = tables.n_edges;
   hn::Vec<hn::RebindToSigned<D>> e;
   if (nbins != 0) {
     const float* bt = reinterpret_cast<const float*>(

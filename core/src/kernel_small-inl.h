@@ -135,7 +135,8 @@ struct SmallSink : SmallOutputs<kMode> {
   }
 };
 
-#if HWY_TARGET == HWY_AVX2
+#if HWY_TARGET == HWY_AVX2 || HWY_TARGET == HWY_AVX3 || \
+    HWY_TARGET == HWY_AVX3_DL
 /// Where the results of one quaternion in every lane go: lane 0's.
 template <OutputMode kMode>
 struct OneSink : SmallOutputs<kMode> {
@@ -159,18 +160,30 @@ struct OneSink : SmallOutputs<kMode> {
   }
 };
 
-/// AVX2: one quaternion of a one-joint set in every lane of a full vector
-/// (8 lanes), where PolygonSector reads a polygon's tables of up to 64 edges
-/// by permutation instead of gathers (slow on AVX2 machines, most on AMD's).
-/// Measured interleaved, one quaternion per call, by CPU time: poly8 0.86x
-/// the 4-lane path's time, poly64 (gathers either way) and the ellipse
-/// about 1x; on AVX-512 the 16-lane vectors cost 1.15x to 1.2x there, so it
-/// keeps 4 lanes.
+/// AVX2 and AVX-512: one quaternion of a one-joint set in every lane of an
+/// 8-lane vector, where PolygonSector reads a polygon's tables of up to 24
+/// bins and edges by permutation instead of gathers (slow on AVX2 machines,
+/// most on AMD's). Measured interleaved, one quaternion per call: on AVX2
+/// poly8 0.86x the 4-lane path's time (by CPU time), poly64 (gathers either
+/// way) and the ellipse about 1x; on AVX-512 (Intel Xeon, real time) poly8
+/// 0.76x and the ellipse 0.97x, poly64 (whose tables need gathers at 8
+/// lanes) 1.04x, so that AVX-512 takes 8 lanes only where OneFitsEightLanes
+/// (a full 16-lane vector cost 1.15x to 1.2x on poly64 and the ellipse).
+/// AVX-512: whether one quaternion of a one-joint set goes to 8 lanes (no
+/// polygon, or its tables read by permutation there), not 4.
+HWY_INLINE bool OneFitsEightLanes(const CompiledData& cd) {
+  using D = hn::CappedTag<float, 8>;
+  const Params<D, true> p(cd, 0);
+  if (p.Scalar<&JointTable::swing_kind>(cd) != kSwingPolygon) return true;
+  const PolygonTables t = TablesOf(cd, p);
+  return t.bins != 0 && t.edges != 0;
+}
+
 template <OutputMode kMode>
 HWY_INLINE uint32_t EvaluateOne(const CompiledData& cd,
                                 const float* HWY_RESTRICT in, Projection proj,
                                 const EvalOutput& out) {
-  using D = hn::ScalableTag<float>;
+  using D = hn::CappedTag<float, 8>;
   const D d;
   const Params<D, true> p(cd, 0);
   const Quat4<D> q{hn::Set(d, in[0]), hn::Set(d, in[1]), hn::Set(d, in[2]),
@@ -179,7 +192,7 @@ HWY_INLINE uint32_t EvaluateOne(const CompiledData& cd,
   EvaluateBlock<1>(cd, &p, &q, proj, &sink);
   return (out.status[0] & kStatusOutside) != 0;
 }
-#endif  // HWY_TARGET == HWY_AVX2
+#endif  // HWY_TARGET == HWY_AVX2 || AVX3
 
 /// `count` <= kSmallQuats consecutive quaternions, quaternion i of joint
 /// i mod J: one joint in every lane (kUniform, J = 1), or lane l of joint l
@@ -199,6 +212,10 @@ HWY_NOINLINE uint32_t EvaluateSmall(const CompiledData& cd,
   if (count == 1) {
 #if HWY_TARGET == HWY_AVX2
     if constexpr (kUniform) return EvaluateOne<kMode>(cd, in, proj, out);
+#elif HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+    if constexpr (kUniform) {
+      if (OneFitsEightLanes(cd)) return EvaluateOne<kMode>(cd, in, proj, out);
+    }
 #endif
     q = {hn::Set(d, in[0]), hn::Set(d, in[1]), hn::Set(d, in[2]),
          hn::Set(d, in[3])};
