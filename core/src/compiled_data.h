@@ -61,8 +61,8 @@ struct JointTable {
 };
 
 /// JointTable's per-joint columns, one list per type: compile.cc extends
-/// each with its wrap-around copies, the kernel copies one joint's row of
-/// them (JointRow in kernel-inl.h).
+/// each with its wrap-around copies, and keeps each joint's values of them
+/// as one row too (CompiledData::rows).
 inline constexpr AlignedVector<float> JointTable::*kFloatColumns[] = {
     &JointTable::px,          &JointTable::py,
     &JointTable::pz,          &JointTable::pw,
@@ -83,6 +83,7 @@ inline constexpr AlignedVector<float> JointTable::*kFloatColumns[] = {
 inline constexpr AlignedVector<int32_t> JointTable::*kIntColumns[] = {
     &JointTable::swing_kind, &JointTable::bin_offset, &JointTable::bin_last,
     &JointTable::edge_base, &JointTable::edge_span};
+
 /// One joint's columns as one row, by their index in kFloatColumns and
 /// kIntColumns: what the kernel reads when every lane holds the same joint.
 struct JointRow {

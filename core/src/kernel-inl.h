@@ -306,13 +306,14 @@ HWY_INLINE auto Col(const CompiledData& cd, const Params<D, kUniform>& p) {
   return p.template Get<kColumn>(cd);
 }
 
-/// Tables of at most this many full vectors are read with in-register
-/// lookups, more with gathers. Measured (jointlimits-bench, one joint, star
-/// polygons of n edges, uniform quaternions, same binary with the limit
-/// moved): AVX2's permutations beat its gathers up to 24 edges (3 vectors:
-/// check 1.08x, clamp 1.14x) and lose from 32 (0.84x, 0.82x; at 64 edges
-/// 0.60x); AVX-512's two-table permutations win up to 128 edges (8 vectors:
-/// check 1.13x, clamp 0.99x; at 64 edges 1.44x, 1.16x).
+/// Tables of at most this many vectors of D are read with in-register
+/// lookups, more with gathers (8-lane vectors: 3 on either target). Measured
+/// (jointlimits-bench, one joint, star polygons of n edges, uniform
+/// quaternions, same binary with the limit moved): AVX2's permutations beat its
+/// gathers up to 24 edges (3 vectors: check 1.08x, clamp 1.14x) and lose from
+/// 32 (0.84x, 0.82x; at 64 edges 0.60x); AVX-512's two-table permutations win
+/// up to 128 edges (8 vectors: check 1.13x, clamp 0.99x; at 64
+/// edges 1.44x, 1.16x).
 template <class D>
 constexpr size_t MaxTableVectors() {
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
@@ -1038,8 +1039,9 @@ HWY_INLINE void EvaluateBlock(const CompiledData& cd,
     StageSwing(cd, p[b * p_stride], proj, need_boundary, need_excess, st[b]);
   }
 #pragma GCC unroll 4
-  for (size_t b = 0; b < kB; ++b)
+  for (size_t b = 0; b < kB; ++b) {
     StageOutput(cd, p[b * p_stride], st[b], out[b]);
+  }
 }
 
 }  // namespace HWY_NAMESPACE

@@ -160,15 +160,6 @@ struct OneSink : SmallOutputs<kMode> {
   }
 };
 
-/// AVX2 and AVX-512: one quaternion of a one-joint set in every lane of an
-/// 8-lane vector, where PolygonSector reads a polygon's tables of up to 24
-/// bins and edges by permutation instead of gathers (slow on AVX2 machines,
-/// most on AMD's). Measured interleaved, one quaternion per call: on AVX2
-/// poly8 0.86x the 4-lane path's time (by CPU time), poly64 (gathers either
-/// way) and the ellipse about 1x; on AVX-512 (Intel Xeon, real time) poly8
-/// 0.76x and the ellipse 0.97x, poly64 (whose tables need gathers at 8
-/// lanes) 1.04x, so that AVX-512 takes 8 lanes only where OneFitsEightLanes
-/// (a full 16-lane vector cost 1.15x to 1.2x on poly64 and the ellipse).
 /// AVX-512: whether one quaternion of a one-joint set goes to 8 lanes (no
 /// polygon, or its tables read by permutation there), not 4.
 HWY_INLINE bool OneFitsEightLanes(const CompiledData& cd) {
@@ -179,6 +170,15 @@ HWY_INLINE bool OneFitsEightLanes(const CompiledData& cd) {
   return t.bins != 0 && t.edges != 0;
 }
 
+/// AVX2 and AVX-512: one quaternion of a one-joint set in every lane of an
+/// 8-lane vector, where PolygonSector reads a polygon's tables of up to 24
+/// bins and edges by permutation instead of gathers (slow on AVX2 machines,
+/// most on AMD's). Measured interleaved, one quaternion per call: on AVX2
+/// poly8 0.86x the 4-lane path's time (by CPU time), poly64 (gathers either
+/// way) and the ellipse about 1x; on AVX-512 (Intel Xeon, real time) poly8
+/// 0.76x and the ellipse 0.97x, poly64 (whose tables need gathers at 8
+/// lanes) 1.04x, so that AVX-512 takes 8 lanes only where OneFitsEightLanes
+/// (a full 16-lane vector cost 1.15x to 1.2x on poly64 and the ellipse).
 template <OutputMode kMode>
 HWY_INLINE uint32_t EvaluateOne(const CompiledData& cd,
                                 const float* HWY_RESTRICT in, Projection proj,
